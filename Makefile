@@ -1,0 +1,42 @@
+# Two commands do everything on a fresh machine:
+#   make demo   set up, then run the main job (expert check on every task + a rollout video)
+#   make test   set up, then run the test suite
+VENV ?= .venv
+PYTHON ?= python3
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.lilac-installed
+OUT ?= out
+
+.PHONY: setup demo test test-all lint bench clean
+
+$(STAMP): pyproject.toml scripts/system-deps.sh
+	bash scripts/system-deps.sh
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	# torch first, pinned: it comes from local disk as a CPU build (an unpinned torch pulls CUDA).
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+demo: setup
+	mkdir -p $(OUT)
+	$(VENV)/bin/lilac world check --task all --episodes 20 --seed 0 --json | tee $(OUT)/world-check.json
+	$(VENV)/bin/lilac world render --task water-plant --seed 0 --out $(OUT)/water-plant.mp4
+
+test: setup
+	$(PY) -m pytest -q
+
+test-all: setup
+	$(PY) -m pytest -q -m "slow or not slow"
+
+lint: setup
+	$(VENV)/bin/ruff format --check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks
+
+bench: setup
+	$(PY) benchmarks/world_bench.py
+
+clean:
+	rm -rf $(VENV) $(OUT)

@@ -1,0 +1,170 @@
+"""10 Hz Cartesian control of the Panda: end-effector deltas -> IK -> interpolated joint targets.
+
+The controller keeps a target TCP pose. Each tick it adds the (safety-capped) delta to it, solves a
+few damped-least-squares IK iterations on a scratch ``MjData`` (with a null-space pull towards the
+home posture), and interpolates the joint position actuators from the previous joint target to the
+new one over the physics substeps, holding the last few so the arm settles before the next tick.
+Integrating the *target* rather than the measured pose means a still joystick gives a still robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from lilac.world.rotations import apply_rotvec, rotvec_between
+from lilac.world.safety import ClipReport, SafetyLimits, cap_norm, clip_joints, clip_workspace
+
+ARM_JOINTS = tuple(f"panda/joint{i}" for i in range(1, 8))
+FINGER_JOINTS = ("panda/finger_joint1", "panda/finger_joint2")
+TCP_SITE = "panda/TCP"
+HOME_QPOS = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
+GRIPPER_OPEN, GRIPPER_CLOSED = 0.08, 0.0  # actuator targets: finger opening in metres
+GRIPPER_CLOSE, GRIPPER_NONE, GRIPPER_OPEN_CMD = 1, 0, -1  # the action's gripper command
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    control_hz: float = 10.0
+    substeps: int = 50  # physics steps per tick (2 ms each at 10 Hz)
+    settle_substeps: int = 0  # last substeps that hold the new target (0: move through the whole tick)
+    ik_iterations: int = 3
+    ik_damping: float = 0.01  # lambda of damped least squares
+    nullspace_gain: float = 0.2  # pull towards HOME_QPOS inside the task null space
+    blocked_distance: float = 0.01  # metres: a hand held this far from its target by contact
+
+
+def gripper_command(value: float) -> int:
+    """Map the action's last entry to open / none / close."""
+    if value > 0.5:
+        return GRIPPER_CLOSE
+    if value < -0.5:
+        return GRIPPER_OPEN_CMD
+    return GRIPPER_NONE
+
+
+class CartesianController:
+    def __init__(self, model: mujoco.MjModel, config: ControllerConfig, limits: SafetyLimits):
+        self.model, self.config, self.limits = model, config, limits
+        self._scratch = mujoco.MjData(model)
+        self.qpos_adr = np.array([model.joint(n).qposadr[0] for n in ARM_JOINTS])
+        self.dof_adr = np.array([model.joint(n).dofadr[0] for n in ARM_JOINTS])
+        self.finger_qpos_adr = np.array([model.joint(n).qposadr[0] for n in FINGER_JOINTS])
+        self.arm_act = np.array([model.actuator(f"panda/actuator{i}").id for i in range(1, 8)])
+        self.grip_act = model.actuator("panda/gripper").id
+        # The arm's position servos are PD: force = kp (ctrl - q) - kv qdot. Commanding
+        # ctrl = q_ref + (kv / kp) qdot_ref turns that into kp (q_ref - q) + kv (qdot_ref - qdot),
+        # i.e. velocity feed-forward, which removes the servo's ~0.1 s lag behind a moving target.
+        self._ff_gain = -model.actuator_biasprm[self.arm_act, 2] / model.actuator_gainprm[self.arm_act, 0]
+        self.site = model.site(TCP_SITE).id
+        self.joint_low = np.array([model.joint(n).range[0] for n in ARM_JOINTS])
+        self.joint_high = np.array([model.joint(n).range[1] for n in ARM_JOINTS])
+        self.q_target = HOME_QPOS.copy()
+        self.grip_target = GRIPPER_OPEN
+        self.target_pos, self.target_rot = self.forward(self.q_target)
+
+    # --- kinematics on the scratch data -----------------------------------------------------
+    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = self._scratch
+        d.qpos[self.qpos_adr] = q
+        mujoco.mj_kinematics(self.model, d)
+        return d.site_xpos[self.site].copy(), d.site_xmat[self.site].reshape(3, 3).copy()
+
+    def _jacobian(self) -> np.ndarray:
+        d = self._scratch
+        mujoco.mj_comPos(self.model, d)
+        jacp, jacr = np.zeros((3, self.model.nv)), np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, d, jacp, jacr, self.site)
+        return np.vstack([jacp[:, self.dof_adr], jacr[:, self.dof_adr]])
+
+    def solve_ik(self, q0: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, float]:
+        """Joint angles reaching (pos, rot) from q0, and the remaining position error in metres."""
+        q = q0.copy()
+        lam2 = self.config.ik_damping**2
+        for _ in range(self.config.ik_iterations):
+            cur_pos, cur_rot = self.forward(q)
+            err = np.concatenate([pos - cur_pos, rotvec_between(cur_rot, rot)])
+            jac = self._jacobian()
+            jjt = jac @ jac.T + lam2 * np.eye(6)
+            dq = jac.T @ np.linalg.solve(jjt, err)
+            pinv = jac.T @ np.linalg.solve(jjt, np.eye(6))
+            dq += (np.eye(7) - pinv @ jac) @ (self.config.nullspace_gain * (HOME_QPOS - q))
+            q = np.clip(q + dq, self.joint_low, self.joint_high)
+        cur_pos, _ = self.forward(q)
+        return q, float(np.linalg.norm(pos - cur_pos))
+
+    # --- the tick ---------------------------------------------------------------------------
+    def reset(self, data: mujoco.MjData, q: np.ndarray | None = None) -> None:
+        self.q_target = HOME_QPOS.copy() if q is None else np.asarray(q, dtype=float).copy()
+        data.qpos[self.qpos_adr] = self.q_target
+        data.qvel[self.dof_adr] = 0.0
+        data.qpos[self.finger_qpos_adr] = GRIPPER_OPEN / 2
+        data.ctrl[self.arm_act] = self.q_target
+        self.grip_target = GRIPPER_OPEN
+        data.ctrl[self.grip_act] = self.grip_target
+        self.target_pos, self.target_rot = self.forward(self.q_target)
+
+    def plan(self, delta: np.ndarray, gripper: int) -> tuple[np.ndarray, ClipReport]:
+        """The next joint target for a 6-DoF delta, with everything the envelope changed."""
+        lim, report = self.limits, ClipReport()
+        dpos, report.translation = cap_norm(delta[:3], lim.max_translation)
+        drot, report.rotation = cap_norm(delta[3:6], lim.max_rotation)
+        pos, report.workspace = clip_workspace(self.target_pos + dpos, lim)
+        rot = apply_rotvec(drot, self.target_rot)
+        q, report.ik_residual_m = self.solve_ik(self.q_target, pos, rot)
+        q, report.joint_limits = clip_joints(q, self.joint_low, self.joint_high, lim.joint_margin)
+        moving_seconds = (self.config.substeps - self.config.settle_substeps) * self.model.opt.timestep
+        max_step = lim.max_joint_speed * moving_seconds
+        dq, report.joint_speed = cap_norm(q - self.q_target, max_step)
+        q = self.q_target + dq
+        reached, _ = self.forward(q)
+        if clip_workspace(reached, lim)[1] and not clip_workspace(self.forward(self.q_target)[0], lim)[1]:
+            # IK traded position for orientation and would leave the box: do not move the arm.
+            q, report.workspace = self.q_target.copy(), True
+        if gripper == GRIPPER_CLOSE:
+            self.grip_target = GRIPPER_CLOSED
+        elif gripper == GRIPPER_OPEN_CMD:
+            self.grip_target = GRIPPER_OPEN
+        if report.joint_limits or report.joint_speed or report.ik_residual_m > 1e-3:
+            # The target could not be met: re-anchor it on what will be commanded, so an
+            # unreachable request never winds up into a jump later.
+            self.target_pos, self.target_rot = self.forward(q)
+        else:
+            self.target_pos, self.target_rot = pos, rot
+        return q, report
+
+    def reanchor_if_blocked(self, data: mujoco.MjData) -> bool:
+        """After a tick: if contact holds the hand far from its target, pull the target back.
+
+        Without this, pushing against a wall would keep integrating the target into the wall and
+        the position servos would squeeze harder and harder.
+        """
+        tcp = data.site_xpos[self.site]
+        lag = self.target_pos - tcp
+        dist = float(np.linalg.norm(lag))
+        if dist <= self.config.blocked_distance:
+            return False
+        self.target_pos, _ = clip_workspace(tcp + lag * (self.config.blocked_distance / dist), self.limits)
+        return True
+
+    def execute(self, model: mujoco.MjModel, data: mujoco.MjData, q_next: np.ndarray) -> float:
+        """Run one tick of physics towards q_next; returns the peak joint-speed norm (rad/s)."""
+        q_prev = self.q_target
+        moving = self.config.substeps - self.config.settle_substeps
+        qdot_ref = (q_next - q_prev) / (moving * model.opt.timestep)
+        data.ctrl[self.grip_act] = self.grip_target
+        peak = 0.0
+        for i in range(self.config.substeps):
+            if i < moving:
+                data.ctrl[self.arm_act] = q_prev + (i + 1) / moving * (q_next - q_prev) + self._ff_gain * qdot_ref
+            else:
+                data.ctrl[self.arm_act] = q_next
+            mujoco.mj_step(model, data)
+            peak = max(peak, float(np.dot(data.qvel[self.dof_adr], data.qvel[self.dof_adr])))
+        self.q_target = q_next
+        return float(np.sqrt(peak))
+
+    def hold(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
+        return self.execute(model, data, self.q_target)

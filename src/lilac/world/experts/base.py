@@ -1,0 +1,137 @@
+"""What every scripted expert shares: servoing to a pose, grasping along an approach line, noise.
+
+An expert is a function of the simulator's current state: each tick it looks at where the object,
+the target and the hand are and decides what to do next (``phase``), so it recovers from
+perturbations and can be asked "what next?" from any state, including ones it never produced.
+Its only memory is the seeded noise process that makes each demonstration a little different.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_CLOSED, GRIPPER_NONE, GRIPPER_OPEN, GRIPPER_OPEN_CMD  # noqa: F401
+from lilac.world.rotations import rotvec_between
+from lilac.world.sim import DeskSim
+from lilac.world.tasks import MIN_GRASP_OPENING
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    speed: float = 0.022  # metres per tick in free space (0.22 m/s)
+    turn_speed: float = 0.07  # radians per tick
+    speed_range: tuple[float, float] = (0.75, 1.05)  # per-episode speed factor, drawn from the seed
+    noise: float = 0.0012  # std of the smooth translation noise, metres per tick
+    noise_smoothing: float = 0.8  # AR(1) coefficient of that noise (0 = white)
+    position_tolerance: float = 0.004  # "at the pose" for grasping
+    angle_tolerance: float = 0.06  # radians, "at the orientation" for grasping
+
+
+class Expert:
+    """Base class: subclasses implement ``decide(sim) -> (delta6, gripper)`` and set ``phase``."""
+
+    task: str = ""
+
+    def __init__(self, seed: int = 0, config: ExpertConfig | None = None):
+        self.config = config or ExpertConfig()
+        self.rng = np.random.default_rng(seed)
+        lo, hi = self.config.speed_range
+        self.pace = float(self.rng.uniform(lo, hi))
+        self._noise = np.zeros(3)
+        self.phase = "start"
+
+    # --- the public call -------------------------------------------------------------------
+    def act(self, sim: DeskSim) -> np.ndarray:
+        """The next action (dx, dy, dz, droll, dpitch, dyaw, gripper) for the current state."""
+        delta, gripper = self.decide(sim)
+        c = self.config
+        self._noise = c.noise_smoothing * self._noise + np.sqrt(1 - c.noise_smoothing**2) * self.rng.normal(
+            0, c.noise, 3
+        )
+        delta = delta.copy()
+        # Noise is a person's imprecision while moving; near a precise pose it fades out.
+        delta[:3] += self._noise * min(1.0, float(np.linalg.norm(delta[:3])) / (c.speed * self.pace))
+        return np.concatenate([delta, [float(gripper)]])
+
+    def decide(self, sim: DeskSim) -> tuple[np.ndarray, int]:
+        raise NotImplementedError
+
+    # --- motion helpers --------------------------------------------------------------------
+    def servo(self, sim: DeskSim, pos, rot, slow: float = 1.0) -> np.ndarray:
+        """A delta moving the TCP towards (pos, rot) at the expert's pace, times ``slow``."""
+        tcp, tcp_rot = sim.tcp_pose()
+        step = self.config.speed * self.pace * slow
+        dpos = np.asarray(pos) - tcp
+        dist = float(np.linalg.norm(dpos))
+        if dist > step:
+            dpos *= step / dist
+        drot = rotvec_between(tcp_rot, rot)
+        turn = self.config.turn_speed * self.pace * slow
+        angle = float(np.linalg.norm(drot))
+        if angle > turn:
+            drot *= turn / angle
+        return np.concatenate([dpos, drot])
+
+    def servo_object(self, sim: DeskSim, body: str, pos, rot, slow: float = 1.0) -> np.ndarray:
+        """Move a held object to (pos, rot) by moving the hand by the object's pose error."""
+        tcp, tcp_rot = sim.tcp_pose()
+        obj_pos, obj_rot = sim.position(body), sim.rotation(body)
+        rot_err = rot @ obj_rot.T
+        hand_rot = rot_err @ tcp_rot
+        hand_pos = tcp + (np.asarray(pos) - obj_pos) + (rot_err @ (obj_pos - tcp) - (obj_pos - tcp))
+        return self.servo(sim, hand_pos, hand_rot, slow)
+
+    def at_pose(self, sim: DeskSim, pos, rot, tolerance: float | None = None) -> bool:
+        tcp, tcp_rot = sim.tcp_pose()
+        tol = self.config.position_tolerance if tolerance is None else tolerance
+        near = np.linalg.norm(np.asarray(pos) - tcp) < tol
+        return bool(near and np.linalg.norm(rotvec_between(tcp_rot, rot)) < self.config.angle_tolerance)
+
+    def grasp(self, sim: DeskSim, body: str, pos, rot, approach: np.ndarray, clearance: float = 0.10):
+        """One step of "grasp ``body`` at (pos, rot), arriving along ``approach`` (unit vector).
+
+        Returns ``None`` while the hand holds the object, else the (delta, gripper) to send.
+        """
+        opening, commanded = sim.gripper_opening(), sim.controller.grip_target
+        pos, approach = np.asarray(pos), np.asarray(approach) / np.linalg.norm(approach)
+        if commanded == GRIPPER_CLOSED and opening > MIN_GRASP_OPENING:
+            touching = len(sim.finger_contacts(body))
+            # Something keeps the fingers apart: the object, or a finger that lost contact for a
+            # moment as the object turns. Either way, keep holding on.
+            if touching == 2 or (touching == 1 and self.phase not in ("close", "closing")):
+                return None
+            if self.at_pose(sim, pos, rot, tolerance=0.012):
+                self.phase = "closing"
+                return np.zeros(6), GRIPPER_CLOSE
+        if commanded == GRIPPER_CLOSED:
+            self.phase = "regrasp"  # closed on nothing, or lost it: open and back off along the approach
+            return self.servo(sim, pos - approach * clearance, rot, slow=0.5), GRIPPER_OPEN_CMD
+        if opening < GRIPPER_OPEN - 0.01:
+            self.phase = "opening"
+            return np.zeros(6), GRIPPER_OPEN_CMD
+        if self.at_pose(sim, pos, rot):
+            self.phase = "close"
+            return np.zeros(6), GRIPPER_CLOSE
+        tcp, tcp_rot = sim.tcp_pose()
+        along = float(np.dot(tcp - pos, -approach))  # distance before the grasp point, along the line
+        lateral = np.linalg.norm((tcp - pos) + approach * along)
+        aligned = np.linalg.norm(rotvec_between(tcp_rot, rot)) < 3 * self.config.angle_tolerance
+        # Hysteresis: once on the approach line, a little drift does not send the hand back up.
+        max_lateral = 0.02 if self.phase in ("approach", "close") else 0.012
+        if lateral < max_lateral and aligned and -0.01 < along < clearance + 0.02:
+            self.phase = "approach"
+            slow = float(np.clip(along / 0.05, 0.25, 1.0))
+            return self.servo(sim, pos, rot, slow=slow), GRIPPER_NONE
+        self.phase = "pregrasp"
+        pre = pos - approach * clearance
+        return self._via_safe_height(sim, pre, rot), GRIPPER_NONE
+
+    def _via_safe_height(self, sim: DeskSim, goal, rot, safe_z: float = 0.24) -> np.ndarray:
+        """Go to ``goal``; while it is far away horizontally, travel at ``safe_z`` or higher."""
+        tcp, _ = sim.tcp_pose()
+        goal = np.asarray(goal, dtype=float)
+        if np.linalg.norm(goal[:2] - tcp[:2]) > 0.04:
+            return self.servo(sim, [goal[0], goal[1], max(safe_z, goal[2], tcp[2])], rot)
+        return self.servo(sim, goal, rot)

@@ -1,0 +1,43 @@
+"""The ``lilac`` console script, run as a user would run it."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio.v2 as imageio
+
+LILAC = [sys.executable, "-m", "lilac.cli"]
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([*LILAC, *args], capture_output=True, text=True, timeout=600)
+
+
+def test_world_check_prints_one_json_object():
+    proc = run("world", "check", "--task", "open-drawer", "--episodes", "1", "--workers", "1", "--json")
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    row = report["tasks"]["open-drawer"]
+    assert row["episodes"] == 1 and row["complete"] == 1.0 and row["mean_steps"] > 10
+    assert 0 < report["tick_ms_median"] < 1000
+
+
+def test_world_render_writes_a_video(tmp_path: Path):
+    out = tmp_path / "drawer.gif"
+    proc = run(
+        "world", "render", "--task", "open-drawer", "--seed", "2", "--out", str(out), "--width", "96", "--height", "72"
+    )
+    assert proc.returncode == 0, proc.stderr
+    frames = imageio.mimread(out)
+    assert len(frames) > 20 and frames[0].shape[:2] == (72, 96)
+    assert json.loads(proc.stdout)["subtasks"]["complete"]
+
+
+def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path):
+    proc = run("world", "check", "--task", "fly", "--episodes", "1")
+    assert proc.returncode == 2 and proc.stderr.strip().count("\n") == 0 and "unknown task 'fly'" in proc.stderr
+    proc = run("world", "render", "--out", str(tmp_path / "video.avi"))
+    assert proc.returncode == 2 and ".mp4 or .gif" in proc.stderr
+    proc = run("nonsense")
+    assert proc.returncode == 2 and "usage: lilac" in proc.stderr

@@ -1,0 +1,46 @@
+import numpy as np
+
+from lilac.world.scene import MARBLES
+from lilac.world.sim import STATE_OBJECTS, state_names
+
+FREE = ("paper_ball", "blue_marker", "red_marker", "book", "shelf_book", "yellow_cup", "green_cup", *MARBLES)
+# Resting contacts that belong to the scene: marbles lie in the cup and on each other.
+ALLOWED = {frozenset(("yellow_cup", m)) for m in MARBLES} | {frozenset((a, b)) for a in MARBLES for b in MARBLES}
+
+
+def test_state_names_are_unique_and_match_the_state(sim):
+    names = state_names()
+    assert len(names) == len(set(names)) == 7 + 3 + 3 + 1 + 3 * len(STATE_OBJECTS)
+    sim.reset(0)
+    assert sim.state().shape == (len(names),)
+    assert names[:3] == ("joint1", "joint2", "joint3") and names[14:17] == (
+        "paper_ball_x",
+        "paper_ball_y",
+        "paper_ball_z",
+    )
+
+
+def test_reset_is_deterministic_and_seeds_differ(sim):
+    sim.reset(7)
+    first = sim.state()
+    sim.reset(8)
+    other = sim.state()
+    sim.reset(7)
+    np.testing.assert_array_equal(sim.state(), first)
+    assert np.abs(other - first).max() > 1e-3
+
+
+def test_randomised_scenes_start_at_rest_without_objects_overlapping(sim):
+    for seed in range(12):
+        sim.reset(seed)
+        m, d = sim.model, sim.data
+        free_ids = {m.body(n).id: n for n in FREE}
+        for i in range(d.ncon):
+            b1, b2 = m.geom_bodyid[d.contact[i].geom1], m.geom_bodyid[d.contact[i].geom2]
+            if b1 in free_ids and b2 in free_ids:
+                pair = frozenset((free_ids[b1], free_ids[b2]))
+                assert pair in ALLOWED, f"seed {seed}: {sorted(pair)} touch at reset"
+        speeds = [np.linalg.norm(d.body(n).cvel) for n in FREE]
+        assert max(speeds) < 0.05, f"seed {seed}: something still moves after settling"
+        for name in ("blue_marker", "red_marker", "yellow_cup", "green_cup", "shelf_book"):
+            assert sim.rotation(name)[2, 2] > 0.99, f"seed {seed}: {name} fell over"
