@@ -36,6 +36,12 @@ class ControllerConfig:
     blocked_distance: float = 0.01  # metres: a hand held this far from its target by contact
 
 
+def _contiguous(indices: np.ndarray) -> slice:
+    if not np.array_equal(indices, np.arange(indices[0], indices[0] + len(indices))):
+        raise ValueError(f"expected contiguous indices, got {indices}")
+    return slice(int(indices[0]), int(indices[0]) + len(indices))
+
+
 def gripper_command(value: float) -> int:
     """Map the action's last entry to open / none / close."""
     if value > 0.5:
@@ -59,6 +65,10 @@ class CartesianController:
         # i.e. velocity feed-forward, which removes the servo's ~0.1 s lag behind a moving target.
         self._ff_gain = -model.actuator_biasprm[self.arm_act, 2] / model.actuator_gainprm[self.arm_act, 0]
         self.site = model.site(TCP_SITE).id
+        self._act_slice = _contiguous(self.arm_act)
+        self._dof_slice = _contiguous(self.dof_adr)
+        self._eye7 = np.eye(7)
+        self._jacp, self._jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
         self.joint_low = np.array([model.joint(n).range[0] for n in ARM_JOINTS])
         self.joint_high = np.array([model.joint(n).range[1] for n in ARM_JOINTS])
         self.q_target = HOME_QPOS.copy()
@@ -75,22 +85,22 @@ class CartesianController:
     def _jacobian(self) -> np.ndarray:
         d = self._scratch
         mujoco.mj_comPos(self.model, d)
-        jacp, jacr = np.zeros((3, self.model.nv)), np.zeros((3, self.model.nv))
-        mujoco.mj_jacSite(self.model, d, jacp, jacr, self.site)
-        return np.vstack([jacp[:, self.dof_adr], jacr[:, self.dof_adr]])
+        mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, self.site)
+        return np.vstack([self._jacp[:, self.dof_adr], self._jacr[:, self.dof_adr]])
 
     def solve_ik(self, q0: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, float]:
         """Joint angles reaching (pos, rot) from q0, and the remaining position error in metres."""
         q = q0.copy()
-        lam2 = self.config.ik_damping**2
+        lam2 = self.config.ik_damping**2 * np.eye(6)
         for _ in range(self.config.ik_iterations):
             cur_pos, cur_rot = self.forward(q)
             err = np.concatenate([pos - cur_pos, rotvec_between(cur_rot, rot)])
             jac = self._jacobian()
-            jjt = jac @ jac.T + lam2 * np.eye(6)
-            dq = jac.T @ np.linalg.solve(jjt, err)
-            pinv = jac.T @ np.linalg.solve(jjt, np.eye(6))
-            dq += (np.eye(7) - pinv @ jac) @ (self.config.nullspace_gain * (HOME_QPOS - q))
+            # One solve gives both the damped step and the damped pseudo-inverse for the null space.
+            sol = np.linalg.solve(jac @ jac.T + lam2, np.column_stack([err, jac]))
+            dq = jac.T @ sol[:, 0]
+            null = self._eye7 - jac.T @ sol[:, 1:]
+            dq += null @ (self.config.nullspace_gain * (HOME_QPOS - q))
             q = np.clip(q + dq, self.joint_low, self.joint_high)
         cur_pos, _ = self.forward(q)
         return q, float(np.linalg.norm(pos - cur_pos))
@@ -153,16 +163,19 @@ class CartesianController:
         """Run one tick of physics towards q_next; returns the peak joint-speed norm (rad/s)."""
         q_prev = self.q_target
         moving = self.config.substeps - self.config.settle_substeps
-        qdot_ref = (q_next - q_prev) / (moving * model.opt.timestep)
+        step = (q_next - q_prev) / moving
+        ctrl = q_prev + self._ff_gain * (step / model.opt.timestep)
         data.ctrl[self.grip_act] = self.grip_target
-        peak = 0.0
+        # Views into MjData (the arm's actuators and dofs are contiguous): no copies per substep.
+        arm_ctrl, arm_qvel, peak = data.ctrl[self._act_slice], data.qvel[self._dof_slice], 0.0
         for i in range(self.config.substeps):
             if i < moving:
-                data.ctrl[self.arm_act] = q_prev + (i + 1) / moving * (q_next - q_prev) + self._ff_gain * qdot_ref
+                ctrl += step
+                arm_ctrl[:] = ctrl
             else:
-                data.ctrl[self.arm_act] = q_next
+                arm_ctrl[:] = q_next
             mujoco.mj_step(model, data)
-            peak = max(peak, float(np.dot(data.qvel[self.dof_adr], data.qvel[self.dof_adr])))
+            peak = max(peak, arm_qvel @ arm_qvel)
         self.q_target = q_next
         return float(np.sqrt(peak))
 

@@ -35,10 +35,38 @@ def from_relative_euler(angles) -> np.ndarray:
     return Rotation.from_euler("zyx", [yaw, pitch, roll]).as_matrix() @ R_NEUTRAL
 
 
+def exp_map(rotvec) -> np.ndarray:
+    """Rotation matrix of a rotation vector (Rodrigues), without scipy's overhead on the hot path."""
+    v = np.asarray(rotvec, dtype=float)
+    angle = float(np.sqrt(v @ v))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = v / angle
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * (kx @ kx)
+
+
+def log_map(rotation: np.ndarray) -> np.ndarray:
+    """Rotation vector of a rotation matrix (inverse of ``exp_map``)."""
+    cos = np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0)
+    angle = float(np.arccos(cos))
+    axis = np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0], rotation[1, 0] - rotation[0, 1]])
+    if angle < 1e-6:
+        return axis / 2.0
+    if angle > np.pi - 1e-4:  # near a half turn the antisymmetric part vanishes: use the symmetric part
+        sym = (rotation + np.eye(3)) / 2.0
+        k = np.sqrt(np.clip(np.diag(sym), 0.0, None))
+        i = int(np.argmax(k))
+        k = sym[i] / k[i]
+        k = k if k @ axis >= 0 else -k  # the antisymmetric part, tiny as it is, still gives the sign
+        return angle * k / np.linalg.norm(k)
+    return angle / (2.0 * np.sin(angle)) * axis
+
+
 def rotvec_between(current: np.ndarray, target: np.ndarray) -> np.ndarray:
     """The base-frame rotation vector d with ``exp(d) @ current == target``."""
-    return Rotation.from_matrix(target @ current.T).as_rotvec()
+    return log_map(target @ current.T)
 
 
 def apply_rotvec(rotvec, rotation: np.ndarray) -> np.ndarray:
-    return Rotation.from_rotvec(rotvec).as_matrix() @ rotation
+    return exp_map(rotvec) @ rotation

@@ -332,7 +332,7 @@ def _add_plant(world):
     for name, place, rgba in (("yellow_cup", L.YELLOW_CUP, yellow), ("green_cup", L.GREEN_CUP, green)):
         cup = world.add_body(name=name, pos=[place.x, place.y, 0.001])
         cup.add_freejoint(name=name)
-        _ring(cup, name, inner, L.CUP_WALL, L.CUP_HEIGHT, 0.0, rgba, n=12, mass=L.CUP_MASS)
+        _ring(cup, name, inner, L.CUP_WALL, L.CUP_HEIGHT, 0.0, rgba, n=8, mass=L.CUP_MASS)
     glass = (0.35, 0.55, 0.95, 1)
     # One marble in the middle of the cup's floor and the rest in a ring around it, all touching the
     # floor, so they start at rest instead of tumbling into place.
@@ -352,7 +352,6 @@ def _add_plant(world):
             size=[L.MARBLE_RADIUS, 0, 0],
             rgba=list(glass),
             mass=L.MARBLE_MASS,
-            condim=6,
             friction=[0.6, 0.003, 0.0003],
         )
 
