@@ -371,6 +371,9 @@ def _add_plant(world):
     bowl.add_geom(name="succulent_core", type=GEOM.mjGEOM_SPHERE, size=[0.01, 0, 0], pos=[0, 0, 0.03], rgba=list(leaf))
 
 
+GRIPPER_STIFFNESS = 3000.0  # N/m of the gripper servo on the fingers' mean opening
+
+
 def _add_panda(spec):
     folder = panda_model_dir()
     panda = mujoco.MjSpec.from_file(str(folder / "panda.xml"))
@@ -380,9 +383,9 @@ def _add_panda(spec):
     # The stock gripper squeezes with ~1 N; a real Panda hand grips with up to 70 N. This servo
     # gives ~20 N per finger on a 3 cm object (tendon force 3000 N/m x 1.4 cm, halved per finger).
     grip = panda.actuator("gripper")
-    grip.gainprm[0] = 1500.0
-    grip.biasprm[1] = -3000.0
-    grip.biasprm[2] = -150.0
+    grip.gainprm[0] = GRIPPER_STIFFNESS / 2
+    grip.biasprm[1] = -GRIPPER_STIFFNESS
+    grip.biasprm[2] = -GRIPPER_STIFFNESS / 20
     # The stock fingers are tied by a stiff equality constraint, so pinching a fixed object (the
     # drawer knob) a fraction of a millimetre off-centre leaves one finger in the air. Coupled only
     # through the tendon actuator, each finger gets the same force and the hand self-centres, as
