@@ -24,6 +24,9 @@ demo: setup
 	mkdir -p $(OUT)
 	$(VENV)/bin/lilac world check --task all --episodes 20 --seed 0 --json | tee $(OUT)/world-check.json
 	$(VENV)/bin/lilac world render --task water-plant --seed 0 --out $(OUT)/water-plant.mp4
+	test -f $(OUT)/data/meta/info.json || $(VENV)/bin/lilac data generate --out $(OUT)/data --seed 0
+	$(VENV)/bin/lilac data validate $(OUT)/data
+	$(VENV)/bin/lilac data info $(OUT)/data
 
 test: setup
 	$(PY) -m pytest -q
@@ -37,6 +40,7 @@ lint: setup
 
 bench: setup
 	$(PY) benchmarks/world_bench.py
+	$(PY) benchmarks/data_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

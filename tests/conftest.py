@@ -1,6 +1,7 @@
 import pytest
 
 from lilac.world.sim import DeskSim
+from tests.data_fixtures import broken_copy, tiny_dataset  # noqa: F401  (shared fixtures)
 
 
 @pytest.fixture(scope="module")

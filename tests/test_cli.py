@@ -41,3 +41,26 @@ def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path):
     assert proc.returncode == 2 and ".mp4 or .gif" in proc.stderr
     proc = run("nonsense")
     assert proc.returncode == 2 and "usage: lilac" in proc.stderr
+
+
+def test_data_validate_and_info(tiny_dataset, tmp_path: Path):
+    proc = run("data", "validate", str(tiny_dataset), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["ok"]
+    plot = tmp_path / "paths.png"
+    proc = run("data", "info", str(tiny_dataset), "--plot", str(plot), "--json")
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads(proc.stdout)
+    assert set(info["per_task"]) == {"clean-trash", "transfer-pen", "open-drawer", "insert-book", "water-plant"}
+    assert plot.stat().st_size > 10_000
+
+
+def test_data_commands_refuse_bad_paths(tmp_path: Path):
+    proc = run("data", "validate", str(tmp_path / "nowhere"), "--json")
+    assert proc.returncode == 2 and "no such directory" in proc.stderr
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "file.txt").write_text("x")
+    proc = run("data", "generate", "--out", str(tmp_path / "junk"))
+    assert proc.returncode == 2 and "not empty" in proc.stderr
+    proc = run("data", "validate", str(tmp_path / "junk"), "--json")
+    assert proc.returncode == 1 and "not a dataset" in json.loads(proc.stdout)["problems"][0]

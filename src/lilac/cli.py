@@ -11,12 +11,16 @@ from collections.abc import Callable
 
 import tyro
 
+from lilac.commands import data as data_commands
 from lilac.commands import world as world_commands
 
 # (group, command) -> (arguments dataclass, function taking it and returning an exit code)
 COMMANDS: dict[tuple[str, str], tuple[type, Callable]] = {
     ("world", "check"): (world_commands.CheckArgs, world_commands.check),
     ("world", "render"): (world_commands.RenderArgs, world_commands.render),
+    ("data", "generate"): (data_commands.GenerateArgs, data_commands.run_generate),
+    ("data", "validate"): (data_commands.ValidateArgs, data_commands.run_validate),
+    ("data", "info"): (data_commands.InfoArgs, data_commands.run_info),
 }
 
 
@@ -38,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     args = tyro.cli(args_type, args=argv[2:], prog=f"lilac {key[0]} {key[1]}")
     try:
         return int(run(args) or 0)
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+    except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:
         print(f"lilac {key[0]} {key[1]}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -48,6 +48,8 @@ _FIXTURES = {
     "bowl": L.BOWL,
 }
 FINGER_BODIES = ("panda/left_finger", "panda/right_finger")
+# Integration state plus the solver's warm start, so a restored run continues bit for bit.
+_SNAPSHOT = mujoco.mjtState.mjSTATE_INTEGRATION | mujoco.mjtState.mjSTATE_WARMSTART
 
 
 def state_names() -> tuple[str, ...]:
@@ -140,6 +142,31 @@ class DeskSim:
         for name in MARBLES:
             body = self.model.body(name).id
             self._set_free(name, self._nominal_body_pos[body] + [*delta, 0])
+
+    # --- snapshots ------------------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """Everything needed to resume from this exact moment (physics, controller, scene)."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _SNAPSHOT))
+        mujoco.mj_getState(self.model, self.data, state, _SNAPSHOT)
+        c = self.controller
+        return {
+            "physics": state,
+            "body_pos": self.model.body_pos.copy(),
+            "controller": (c.q_target.copy(), c.target_pos.copy(), c.target_rot.copy(), c.grip_target),
+            "tick": self.tick,
+            "seed": self.seed,
+            "initial_positions": {k: v.copy() for k, v in self.initial_positions.items()},
+        }
+
+    def restore(self, snap: dict) -> None:
+        self.model.body_pos[:] = snap["body_pos"]
+        mujoco.mj_setState(self.model, self.data, snap["physics"], _SNAPSHOT)
+        mujoco.mj_forward(self.model, self.data)
+        c = self.controller
+        q, pos, rot, grip = snap["controller"]
+        c.q_target, c.target_pos, c.target_rot, c.grip_target = q.copy(), pos.copy(), rot.copy(), grip
+        self.tick, self.seed = snap["tick"], snap["seed"]
+        self.initial_positions = {k: v.copy() for k, v in snap["initial_positions"].items()}
 
     # --- the tick -----------------------------------------------------------------------------
     def step(self, action) -> dict:

@@ -1,0 +1,53 @@
+"""Time to generate the default dataset (50 demos + correction segments) and to load it.
+
+Prints one JSON object.
+
+    .venv/bin/python benchmarks/data_bench.py [--workers 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lilac.data.dataset import load
+from lilac.data.generate import GenerateConfig, generate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=0, help="worker processes (0: one per core)")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) / "default"
+        start = time.perf_counter()
+        summary = generate(root, GenerateConfig(workers=args.workers))
+        generate_s = time.perf_counter() - start
+        loads = []
+        for _ in range(5):
+            start = time.perf_counter()
+            data = load(root)
+            loads.append(time.perf_counter() - start)
+        size = sum(p.stat().st_size for p in root.rglob("*") if p.is_file())
+    print(
+        json.dumps(
+            {
+                "generate_seconds": round(generate_s, 1),
+                "episodes": len(data.episodes),
+                "frames": summary["frames"],
+                "robot_seconds": round(summary["frames"] / 10, 1),
+                "load_seconds_median": round(float(np.median(loads)), 3),
+                "megabytes": round(size / 1e6, 2),
+                "failed": summary["failed"],
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

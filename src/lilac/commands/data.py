@@ -1,0 +1,109 @@
+"""``lilac data generate | validate | info``: build, check and describe datasets."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+import tyro
+
+from lilac.data.generate import GenerateConfig, generate
+
+
+@dataclass
+class GenerateArgs:
+    """Generate demonstrations and correction demonstrations into a new dataset."""
+
+    out: Path = Path("data/default")
+    """Dataset directory to create (must not exist, or be empty)."""
+    demos_per_task: int = 10
+    """Full-task demonstrations per task."""
+    segments_per_correction: int = 10
+    """Correction segments per directional primitive and per referent."""
+    seed: int = 0
+    """Master seed; the same seed gives byte-identical episodes."""
+    workers: int = 0
+    """Worker processes (0: one per core)."""
+    json: bool = False
+    """Print the summary as JSON."""
+
+
+@dataclass
+class ValidateArgs:
+    """Check a dataset: schema, state names against the world, NaN/inf, lengths, event ranges."""
+
+    root: Annotated[Path, tyro.conf.Positional]
+    """Dataset directory."""
+    json: bool = False
+    """Print one JSON object."""
+
+
+@dataclass
+class InfoArgs:
+    """Counts per task and per utterance kind, and a 3D plot of the end-effector paths per task."""
+
+    root: Annotated[Path, tyro.conf.Positional]
+    """Dataset directory."""
+    plot: Path | None = None
+    """Where to write the path plot (default: DIR/meta/ee_paths.png)."""
+    json: bool = False
+    """Print one JSON object."""
+
+
+def run_generate(args: GenerateArgs) -> int:
+    from tqdm import tqdm
+
+    if args.demos_per_task < 1 or args.segments_per_correction < 0:
+        raise ValueError("--demos-per-task must be at least 1 and --segments-per-correction at least 0")
+    if args.out.exists() and any(args.out.iterdir()):
+        raise ValueError(f"{args.out} exists and is not empty; choose a new --out")
+    config = GenerateConfig(args.demos_per_task, args.segments_per_correction, seed=args.seed, workers=args.workers)
+    from lilac.data.generate import TASKS
+
+    with tqdm(total=len(TASKS) * args.demos_per_task, desc="demos", unit="demo", disable=args.json) as bar:
+        summary = generate(args.out, config, progress=bar.update)
+    print(json.dumps(summary) if args.json else f"wrote {args.out}: {summary}")
+    return 0 if not summary["failed"] else 1
+
+
+def run_validate(args: ValidateArgs) -> int:
+    from lilac.data.validate import validate
+    from lilac.world.sim import state_names
+
+    if not args.root.exists():
+        raise FileNotFoundError(f"{args.root}: no such directory")
+    report = validate(args.root, state_names())
+    if args.json:
+        print(json.dumps(report))
+    else:
+        for line in report["problems"]:
+            print(f"problem: {line}")
+        for line in report["warnings"]:
+            print(f"warning: {line}")
+        print(f"{'ok' if report['ok'] else 'NOT ok'}: {report['episodes']} episodes, {report['frames']} frames")
+    return 0 if report["ok"] else 1
+
+
+def run_info(args: InfoArgs) -> int:
+    from lilac.data.dataset import load
+    from lilac.data.summary import counts, plot_paths
+
+    if not args.root.exists():
+        raise FileNotFoundError(f"{args.root}: no such directory")
+    data = load(args.root)
+    report = counts(data)
+    report["plot"] = str(plot_paths(data, args.plot or args.root / "meta" / "ee_paths.png"))
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(
+            f"{report['episodes']} episodes, {report['frames']} frames, "
+            f"{report['distinct_utterances']} distinct utterances"
+        )
+        for task, row in report["per_task"].items():
+            print(f"  {task:<14} " + ", ".join(f"{v} {k}" for k, v in row.items()))
+        print("  utterances per kind: " + ", ".join(f"{k} {v}" for k, v in report["utterances_per_kind"].items()))
+        print(f"  end-effector paths: {report['plot']}")
+    return 0

@@ -1,0 +1,149 @@
+"""Read a dataset into training-ready arrays, skipping (with a warning) anything not committed."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from lilac.data import schema
+from lilac.data.recorder import DatasetError
+
+
+def read_info(root: Path) -> dict:
+    path = Path(root) / "meta" / "info.json"
+    if not path.exists():
+        raise DatasetError(f"{root}: not a dataset (no meta/info.json)")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise DatasetError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+
+
+def read_tasks(root: Path) -> list[str]:
+    path = Path(root) / "meta" / "tasks.parquet"
+    if not path.exists():
+        return []
+    table = pq.read_table(path)
+    order = np.argsort(table.column("task_index").to_numpy())
+    return [table.column("task").to_pylist()[i] for i in order]
+
+
+def _read_many(paths: list[Path], root: Path, warn: bool) -> list[tuple[Path, pa.Table]]:
+    """Read parquet files (in threads); an unreadable one is reported and left out."""
+
+    def read(path: Path):
+        try:
+            return path, pq.read_table(path)
+        except Exception as exc:  # a damaged file is a partial episode
+            _warn(warn, f"{path.relative_to(root)}: unreadable ({type(exc).__name__}); skipped")
+            return path, None
+
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        return [(p, t) for p, t in pool.map(read, paths) if t is not None]
+
+
+def _committed(root: Path, warn: bool) -> tuple[list[dict], dict[int, pa.Table]]:
+    rows = []
+    for _, table in _read_many(sorted((root / "meta" / "episodes").glob("chunk-*/file-*.parquet")), root, warn):
+        rows.extend(table.to_pylist())
+    rows.sort(key=lambda r: r["episode_index"])
+    data = {}
+    for path, table in _read_many(sorted((root / "data").glob("chunk-*/file-*.parquet")), root, warn):
+        data[int(path.parent.name[6:]) * schema.CHUNK_SIZE + int(path.stem[5:])] = table
+    good = []
+    for row in rows:
+        table = data.get(row["episode_index"])
+        if table is None or table.num_rows != row["length"]:
+            _warn(warn, f"episode {row['episode_index']}: data file missing or short; skipped")
+            continue
+        good.append(row)
+    committed = {r["episode_index"] for r in good}
+    for index in sorted(set(data) - {r["episode_index"] for r in rows}):
+        _warn(warn, f"{schema.data_path(index)}: an episode that was never committed (writer interrupted); skipped")
+    for tmp in root.rglob(".*.tmp"):
+        _warn(warn, f"{tmp.relative_to(root)}: leftover of an interrupted write; ignored")
+    return good, {i: t for i, t in data.items() if i in committed}
+
+
+def committed_episodes(root: Path, warn: bool = True) -> list[dict]:
+    """Episode rows whose data file is complete, in index order; partial episodes are skipped."""
+    return _committed(Path(root), warn)[0]
+
+
+def _warn(enabled: bool, message: str) -> None:
+    if enabled:
+        warnings.warn(message, stacklevel=3)
+
+
+@dataclass
+class Dataset:
+    """Every committed frame, concatenated in episode order."""
+
+    root: Path
+    info: dict
+    tasks: list[str]
+    episodes: list[dict]
+    states: np.ndarray  # (frames, state_dim) float32
+    actions: np.ndarray  # (frames, 7) float32
+    episode_index: np.ndarray  # (frames,) int64
+    frame_index: np.ndarray
+    task_index: np.ndarray
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(self.info["features"]["observation.state"]["names"])
+
+    def events(self, episode: dict) -> list[dict]:
+        return json.loads(episode["events"])
+
+    def episode_slice(self, episode: dict) -> slice:
+        start = int(np.searchsorted(self.episode_index, episode["episode_index"]))
+        return slice(start, start + episode["length"])
+
+
+def load(root: str | Path) -> Dataset:
+    root = Path(root)
+    info = read_info(root)
+    episodes, data = _committed(root, warn=True)
+    tasks = read_tasks(root)
+    state_dim = len(info["features"]["observation.state"]["names"])
+    if not episodes:
+        empty = np.zeros((0,), np.int64)
+        return Dataset(
+            root,
+            info,
+            tasks,
+            [],
+            np.zeros((0, state_dim), np.float32),
+            np.zeros((0, 7), np.float32),
+            empty,
+            empty,
+            empty,
+        )
+    tables = [data[row["episode_index"]] for row in episodes]
+
+    def column(name: str) -> np.ndarray:
+        return np.concatenate([t.column(name).combine_chunks().to_numpy(zero_copy_only=False) for t in tables])
+
+    def matrix(name: str, width: int) -> np.ndarray:
+        parts = [t.column(name).combine_chunks().flatten().to_numpy() for t in tables]
+        return np.concatenate(parts).reshape(-1, width)
+
+    return Dataset(
+        root=root,
+        info=info,
+        tasks=tasks,
+        episodes=episodes,
+        states=matrix("observation.state", state_dim),
+        actions=matrix("action", len(schema.ACTION_NAMES)),
+        episode_index=column("episode_index"),
+        frame_index=column("frame_index"),
+        task_index=column("task_index"),
+    )

@@ -1,0 +1,206 @@
+"""Generate the default dataset: expert demonstrations and correction demonstrations, as the paper.
+
+Full-task demos: each task's scripted expert on its own seeded scenes, at 10 Hz, pauses dropped,
+each paired with several instruction phrasings. Corrections: replay a demo, stop at a random
+intermediate state, and from there execute a short segment (1-3 s) for one utterance: a
+directional primitive (constant motion along one end-effector axis) or a referent (move towards a
+named object). Every episode's action is the end-effector delta actually achieved between
+consecutive frames, whatever was commanded.
+
+Work is split into one job per demo (the demo and the corrections that start from it) and run
+over a process pool; episodes are written by one recorder in a fixed order, so the same seed gives
+byte-identical files whatever the number of workers.
+"""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lilac.data.recorder import Recorder
+from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS, Primitive, Referent
+from lilac.world.controller import GRIPPER_CLOSED
+from lilac.world.rotations import rotvec_between
+from lilac.world.tasks import TASKS
+
+PAUSE_TRANSLATION = 1e-4  # m per tick: below this and...
+PAUSE_ROTATION = 1e-3  # ...rad per tick, with no gripper event, a frame is a pause and is dropped
+
+
+@dataclass(frozen=True)
+class GenerateConfig:
+    demos_per_task: int = 10
+    """Full-task demonstrations per task (the paper: 10)."""
+    segments_per_correction: int = 10
+    """Correction segments per directional primitive and per referent."""
+    instructions_per_demo: int = 3
+    """Instruction phrasings paired with each demonstration."""
+    seed: int = 0
+    """Master seed: scenes, expert variation, correction starts and phrasings all derive from it."""
+    max_demo_seconds: float = 40.0
+    """A demo that has not completed by then is dropped (and reported)."""
+    correction_seconds: tuple[float, float] = (1.0, 3.0)
+    """Length range of a correction segment."""
+    correction_speed: float = 0.012
+    """Metres per tick of a translating correction (0.12 m/s)."""
+    correction_turn: float = 0.04
+    """Radians per tick of a rotating correction."""
+    workers: int = 0
+    """Worker processes (0: one per core)."""
+
+
+@dataclass
+class Segment:
+    """One episode's worth of frames, produced in a worker and written by the main process."""
+
+    source: str
+    task: str
+    scene_seed: int
+    instructions: list[str]
+    states: list[np.ndarray] = field(default_factory=list)
+    actions: list[np.ndarray] = field(default_factory=list)
+    event: dict | None = None  # {"utterance", "kind"} for corrections
+    origin: dict | None = None
+
+
+def _seed(*parts: int) -> int:
+    return int(np.random.SeedSequence(list(parts)).generate_state(1)[0])
+
+
+class _Taker:
+    """Steps the sim and turns consecutive poses into achieved deltas, dropping pauses."""
+
+    def __init__(self, sim, segment: Segment):
+        self.sim, self.segment = sim, segment
+        self._last_grip = sim.controller.grip_target
+
+    def step(self, action: np.ndarray) -> None:
+        sim = self.sim
+        state = sim.state()
+        pos, rot = sim.tcp_pose()
+        sim.step(action)
+        new_pos, new_rot = sim.tcp_pose()
+        grip = sim.controller.grip_target
+        event = 0.0 if grip == self._last_grip else (1.0 if grip == GRIPPER_CLOSED else -1.0)
+        self._last_grip = grip
+        delta = np.concatenate([new_pos - pos, rotvec_between(rot, new_rot)])
+        moved = np.linalg.norm(delta[:3]) > PAUSE_TRANSLATION or np.linalg.norm(delta[3:]) > PAUSE_ROTATION
+        if moved or event != 0.0:
+            self.segment.states.append(state)
+            self.segment.actions.append(np.concatenate([delta, [event]]))
+
+
+def _correction_action(sim, what: Primitive | Referent, config: GenerateConfig, pace: float) -> np.ndarray:
+    action = np.zeros(7)
+    if isinstance(what, Primitive):
+        step = config.correction_speed if what.axis < 3 else config.correction_turn
+        action[what.axis] = what.sign * step * pace
+        return action
+    tcp, _ = sim.tcp_pose()
+    goal = sim.position(what.target) + np.asarray(what.offset)
+    to_goal = goal - tcp
+    dist = float(np.linalg.norm(to_goal))
+    step = config.correction_speed * pace
+    action[:3] = to_goal if dist <= step else to_goal * (step / dist)
+    return action
+
+
+def _corrections_for(demo_id: int, n_demos: int, config: GenerateConfig) -> list[tuple[str, int, int]]:
+    """The correction segments that start from demo ``demo_id``: (kind, which, repeat) triples."""
+    every = [("directional", i, r) for i in range(len(PRIMITIVES)) for r in range(config.segments_per_correction)]
+    every += [("referential", i, r) for i in range(len(REFERENTS)) for r in range(config.segments_per_correction)]
+    return [job for j, job in enumerate(every) if j % n_demos == demo_id]
+
+
+def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], str | None]:
+    """One demo (task index, repeat) and its corrections, simulated from scratch."""
+    from lilac.world.experts import make_expert
+    from lilac.world.sim import DeskSim
+    from lilac.world.tasks import SubtaskTracker
+
+    config, task_id, repeat = args
+    task = TASKS[task_id]
+    n_demos = len(TASKS) * config.demos_per_task
+    demo_id = task_id * config.demos_per_task + repeat
+    rng = np.random.default_rng(_seed(config.seed, 1, demo_id))
+    scene = _seed(config.seed, 2, demo_id)
+    phrasings = list(rng.choice(INSTRUCTIONS[task], size=config.instructions_per_demo, replace=False))
+    demo = Segment("demo", task, scene, phrasings, origin={"task": task, "demo": demo_id})
+    sim = DeskSim()
+    sim.reset(scene)
+    expert = make_expert(task, seed=_seed(config.seed, 3, demo_id))
+    tracker, taker, snapshots = SubtaskTracker(task), _Taker(sim, demo), []
+    for _ in range(int(config.max_demo_seconds * 10)):
+        snapshots.append(sim.snapshot())
+        taker.step(expert.act(sim))
+        if tracker.update(sim)["complete"]:
+            break
+    else:
+        return [], f"{task} demo {repeat} (scene {scene}) did not complete in {config.max_demo_seconds} s"
+    segments = [demo]
+    lo, hi = (int(s * 10) for s in config.correction_seconds)
+    for kind, which, r in _corrections_for(demo_id, n_demos, config):
+        what = PRIMITIVES[which] if kind == "directional" else REFERENTS[which]
+        utterance = str(rng.choice(what.phrasings))
+        start = int(rng.integers(len(snapshots) // 5, len(snapshots)))
+        sim.restore(snapshots[start])
+        seg = Segment(
+            "correction",
+            task,
+            scene,
+            [utterance],
+            event={"utterance": utterance, "kind": kind},
+            origin={"task": task, "demo": demo_id, "tick": start, "correction": what.name, "repeat": r},
+        )
+        seg_taker, pace = _Taker(sim, seg), float(rng.uniform(0.7, 1.1))
+        for _ in range(int(rng.integers(lo, hi + 1))):
+            seg_taker.step(_correction_action(sim, what, config, pace))
+        if len(seg.states) >= 5:  # a correction pushed against a limit the whole time is no demonstration
+            segments.append(seg)
+    return segments, None
+
+
+def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
+    """Write the dataset to ``out`` (new, or empty); returns a summary. ``progress(n)`` per job."""
+    import os
+
+    from lilac.world.sim import state_names
+
+    out = Path(out)
+    jobs = [(config, t, r) for t in range(len(TASKS)) for r in range(config.demos_per_task)]
+    workers = config.workers or os.cpu_count() or 1
+    summary = {"demos": 0, "corrections": {"directional": 0, "referential": 0}, "frames": 0, "failed": []}
+    ordered: list[Segment] = []
+
+    def collect(results) -> None:
+        for segments, failure in results:
+            if failure:
+                summary["failed"].append(failure)
+            ordered.extend(segments)
+            if progress:
+                progress(1)
+
+    if workers == 1:
+        collect(map(run_demo_job, jobs))
+    else:
+        with ProcessPoolExecutor(workers) as pool:
+            collect(pool.map(run_demo_job, jobs))
+    with Recorder.open(out, state_names()) as rec:
+        # Demos first, then corrections: episode indices do not depend on which worker was faster.
+        for seg in sorted(ordered, key=lambda s: s.source != "demo"):
+            rec.begin_episode(seg.source, seg.instructions[0], seg.scene_seed, seg.instructions, origin=seg.origin)
+            for state, action in zip(seg.states, seg.actions, strict=True):
+                rec.add_frame(state, action)
+            if seg.event:
+                rec.add_event(seg.event["utterance"], seg.event["kind"], start_frame=0)
+                summary["corrections"][seg.event["kind"]] += 1
+            else:
+                summary["demos"] += 1
+            rec.end_episode()
+            summary["frames"] += len(seg.states)
+    (out / "meta" / "generate_config.json").write_text(json.dumps(asdict(config), indent=2))
+    return summary

@@ -1,0 +1,69 @@
+"""``lilac data info``: what a dataset holds, and a 3D plot of its end-effector paths per task."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from lilac.data.dataset import Dataset
+
+
+def counts(data: Dataset) -> dict:
+    per_task: Counter = Counter()
+    per_kind: Counter = Counter()
+    for row in data.episodes:
+        per_task[(row["source"], _task_of(row))] += 1
+        for event in data.events(row):
+            per_kind[event["kind"]] += 1
+        if row["source"] == "demo":
+            per_kind["instruction"] += len(row["instructions"])
+    tasks = sorted({t for _, t in per_task})
+    return {
+        "episodes": len(data.episodes),
+        "frames": int(len(data.states)),
+        "per_task": {
+            t: {s: per_task[(s, t)] for s in ("demo", "correction", "recorded") if per_task[(s, t)]} for t in tasks
+        },
+        "utterances_per_kind": dict(per_kind),
+        "distinct_utterances": len(data.tasks),
+    }
+
+
+def _task_of(row: dict) -> str:
+    """The desk task whose scene an episode was recorded in (``origin.task``), if known."""
+    origin = json.loads(row.get("origin") or "null") or {}
+    return origin.get("task", "unknown")
+
+
+def plot_paths(data: Dataset, out: Path) -> Path:
+    """End-effector paths of every demo, one 3D panel per task, like the paper's training-data figure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = data.state_names
+    cols = [names.index(n) for n in ("ee_x", "ee_y", "ee_z")]
+    demos: dict[str, list[np.ndarray]] = {}
+    for row in data.episodes:
+        if row["source"] == "demo":
+            demos.setdefault(_task_of(row), []).append(data.states[data.episode_slice(row)][:, cols])
+    tasks = sorted(demos) or ["(no demos)"]
+    fig = plt.figure(figsize=(4 * len(tasks), 4))
+    for i, task in enumerate(tasks):
+        ax = fig.add_subplot(1, len(tasks), i + 1, projection="3d")
+        for path in demos.get(task, []):
+            ax.plot(path[:, 0], path[:, 1], path[:, 2], linewidth=0.8)
+            ax.scatter(*path[0], color="k", s=4)
+        ax.set_title(task, fontsize=10)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

@@ -1,0 +1,148 @@
+"""Check a dataset against the schema and the world, one line per problem."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from lilac.data import schema
+from lilac.data.dataset import read_info, read_tasks
+from lilac.data.recorder import DatasetError
+from lilac.data.utterances import KINDS, true_alpha
+
+
+def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
+    """``{"ok", "episodes": {"demos", "corrections", "recorded"}, "frames", "problems", "warnings"}``."""
+    root = Path(root)
+    problems: list[str] = []
+    report = {"ok": False, "episodes": {"demos": 0, "corrections": 0, "recorded": 0}, "frames": 0}
+    try:
+        info = read_info(root)
+    except DatasetError as exc:
+        return {**report, "problems": [str(exc)], "warnings": []}
+    problems += _check_info(info, state_names)
+    tasks = read_tasks(root)
+    if not tasks:
+        problems.append("meta/tasks.parquet: missing or empty")
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        from lilac.data.dataset import committed_episodes
+
+        rows = committed_episodes(root)
+    notes = [str(w.message) for w in caught]
+
+    expected_start = 0
+    for position, row in enumerate(rows):
+        where = f"episode {row.get('episode_index')}"
+        missing = [c for c in schema.EPISODE_COLUMNS if c not in row]
+        if missing:
+            problems.append(f"{where}: episode row lacks {', '.join(missing)}")
+            continue
+        if row["episode_index"] != position:
+            problems.append(f"{where}: episode indices are not contiguous (expected {position})")
+        if row["source"] not in schema.SOURCES:
+            problems.append(f"{where}: unknown source {row['source']!r}")
+        else:
+            report["episodes"][{"demo": "demos", "correction": "corrections"}.get(row["source"], "recorded")] += 1
+        if row["dataset_from_index"] != expected_start or row["dataset_to_index"] != expected_start + row["length"]:
+            problems.append(
+                f"{where}: global frame range {row['dataset_from_index']}..{row['dataset_to_index']} "
+                f"does not follow the previous episode (expected from {expected_start})"
+            )
+        expected_start = row["dataset_from_index"] + row["length"]
+        problems += _check_frames(root, row, len(state_names), len(tasks), info.get("fps", schema.FPS))
+        problems += _check_events(row)
+    report["frames"] = int(sum(r.get("length", 0) for r in rows))
+    if rows and info.get("total_episodes") != len(rows):
+        notes.append(
+            f"meta/info.json: total_episodes {info.get('total_episodes')} but {len(rows)} committed "
+            "(the next writer repairs it)"
+        )
+    return {**report, "ok": not problems, "problems": problems, "warnings": notes}
+
+
+def _check_info(info: dict, state_names: tuple[str, ...]) -> list[str]:
+    out = []
+    if info.get("codebase_version") != schema.CODEBASE_VERSION:
+        out.append(
+            f"meta/info.json: codebase_version {info.get('codebase_version')!r}, expected {schema.CODEBASE_VERSION!r}"
+        )
+    if info.get("fps") != schema.FPS:
+        out.append(f"meta/info.json: fps {info.get('fps')}, expected {schema.FPS}")
+    features = info.get("features", {})
+    for name in ("observation.state", "action", "timestamp", "frame_index", "episode_index", "index", "task_index"):
+        if name not in features:
+            out.append(f"meta/info.json: feature {name!r} is missing")
+    names = tuple(features.get("observation.state", {}).get("names") or ())
+    if names and names != tuple(state_names):
+        diff = next(
+            (i for i, (a, b) in enumerate(zip(names, state_names, strict=False)) if a != b),
+            min(len(names), len(state_names)),
+        )
+        out.append(
+            f"meta/info.json: state names differ from the world's from position {diff} "
+            f"({len(names)} names vs {len(state_names)})"
+        )
+    return out
+
+
+def _check_frames(root: Path, row: dict, state_dim: int, num_tasks: int, fps: float) -> list[str]:
+    where = f"episode {row['episode_index']}"
+    table = pq.read_table(root / schema.data_path(row["episode_index"]))
+    missing = [c for c in schema.FRAME_COLUMNS if c not in table.column_names]
+    if missing:
+        return [f"{where}: frames lack column(s) {', '.join(missing)}"]
+    out = []
+    length = table.num_rows
+    for name, width in (("observation.state", state_dim), ("action", len(schema.ACTION_NAMES))):
+        values = table.column(name).combine_chunks()
+        flat = values.flatten().to_numpy()
+        if len(flat) != length * width:
+            out.append(f"{where}: {name} has {len(flat) // max(length, 1)} values per frame, expected {width}")
+            continue
+        bad = ~np.isfinite(flat.reshape(length, width)).all(axis=1)
+        if bad.any():
+            out.append(
+                f"{where}: {name} has NaN/inf in {int(bad.sum())} frame(s), first at frame {int(np.argmax(bad))}"
+            )
+    col = {n: table.column(n).to_numpy() for n in ("frame_index", "episode_index", "index", "task_index", "timestamp")}
+    if not np.array_equal(col["frame_index"], np.arange(length)):
+        out.append(f"{where}: frame_index is not 0..{length - 1}")
+    if not (col["episode_index"] == row["episode_index"]).all():
+        out.append(f"{where}: frames carry another episode_index")
+    if not np.array_equal(col["index"], np.arange(row["dataset_from_index"], row["dataset_from_index"] + length)):
+        out.append(f"{where}: global index does not match dataset_from_index")
+    if ((col["task_index"] < 0) | (col["task_index"] >= num_tasks)).any():
+        out.append(f"{where}: task_index outside meta/tasks.parquet (0..{num_tasks - 1})")
+    if not np.allclose(col["timestamp"], np.arange(length) / fps, atol=1e-4):
+        out.append(f"{where}: timestamps are not frame_index / fps")
+    return out
+
+
+def _check_events(row: dict) -> list[str]:
+    where = f"episode {row['episode_index']}"
+    try:
+        events = json.loads(row["events"])
+    except (TypeError, json.JSONDecodeError):
+        return [f"{where}: events are not valid JSON"]
+    out = []
+    for i, event in enumerate(events):
+        kind = event.get("kind")
+        if kind not in KINDS:
+            out.append(f"{where}: event {i} has unknown kind {kind!r}")
+            continue
+        if event.get("alpha_true") != true_alpha(kind):
+            out.append(f"{where}: event {i} alpha_true {event.get('alpha_true')} contradicts its kind {kind!r}")
+        if not str(event.get("utterance", "")).strip():
+            out.append(f"{where}: event {i} has an empty utterance")
+        start, end = event.get("start_frame"), event.get("end_frame")
+        if not (isinstance(start, int) and isinstance(end, int) and 0 <= start <= end < row["length"]):
+            out.append(f"{where}: event {i} spans frames {start}..{end}, outside 0..{row['length'] - 1}")
+    if row["source"] == "correction" and not events:
+        out.append(f"{where}: a correction episode without its language event")
+    return out

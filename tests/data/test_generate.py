@@ -1,0 +1,53 @@
+import json
+
+import numpy as np
+
+from lilac.data.dataset import load
+from lilac.data.generate import GenerateConfig, generate
+from lilac.data.utterances import HELD_OUT
+from lilac.data.validate import validate
+from lilac.world.sim import state_names
+
+
+def test_tiny_dataset_is_valid_and_complete(tiny_dataset):
+    report = validate(tiny_dataset, state_names())
+    assert report["ok"], report["problems"]
+    assert report["episodes"]["demos"] == 5
+    assert report["episodes"]["corrections"] >= 20  # 12 primitives + 11 referents, minus any blocked ones
+    config = json.loads((tiny_dataset / "meta" / "generate_config.json").read_text())
+    assert config["seed"] == 3 and config["demos_per_task"] == 1
+
+
+def test_actions_are_the_achieved_deltas(tiny_dataset):
+    data = load(tiny_dataset)
+    ee = [data.state_names.index(n) for n in ("ee_x", "ee_y", "ee_z")]
+    for row in data.episodes:
+        part = data.episode_slice(row)
+        moved = np.diff(data.states[part][:, ee], axis=0)
+        errors = np.linalg.norm(moved - data.actions[part][:-1, :3], axis=1)
+        assert np.quantile(errors, 0.95) < 0.002, row["episode_index"]
+        assert set(np.unique(data.actions[part][:, 6])) <= {-1.0, 0.0, 1.0}
+
+
+def test_corrections_carry_their_utterance_kind_and_true_alpha(tiny_dataset):
+    data = load(tiny_dataset)
+    held_out = {text for items in HELD_OUT.values() for text, _ in items}
+    for row in data.episodes:
+        events = data.events(row)
+        if row["source"] == "demo":
+            assert events == [] and len(row["instructions"]) == 3
+            continue
+        (event,) = events
+        assert event["kind"] in ("directional", "referential")
+        assert event["alpha_true"] == (0.0 if event["kind"] == "directional" else 1.0)
+        assert event["start_frame"] == 0 and event["end_frame"] == row["length"] - 1
+        assert 5 <= row["length"] <= 30 and event["utterance"] not in held_out
+
+
+def test_same_seed_gives_byte_identical_episodes(tiny_dataset, tmp_path):
+    again = tmp_path / "again"
+    generate(again, GenerateConfig(demos_per_task=1, segments_per_correction=1, seed=3, workers=1))
+    files = sorted(p.relative_to(tiny_dataset) for p in tiny_dataset.rglob("*.parquet"))
+    assert files == sorted(p.relative_to(again) for p in again.rglob("*.parquet"))
+    for rel in files:
+        assert (tiny_dataset / rel).read_bytes() == (again / rel).read_bytes(), rel
