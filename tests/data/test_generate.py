@@ -51,3 +51,23 @@ def test_same_seed_gives_byte_identical_episodes(tiny_dataset, tmp_path):
     assert files == sorted(p.relative_to(again) for p in again.rglob("*.parquet"))
     for rel in files:
         assert (tiny_dataset / rel).read_bytes() == (again / rel).read_bytes(), rel
+
+
+def test_directional_corrections_move_along_their_primitive(tiny_dataset):
+    from lilac.data.utterances import PRIMITIVES
+
+    data = load(tiny_dataset)
+    by_name = {p.name: p for p in PRIMITIVES}
+    matches, total = 0, 0
+    for row in data.episodes:
+        origin = json.loads(row["origin"])
+        if row["source"] != "correction" or origin["correction"] not in by_name:
+            continue
+        primitive = by_name[origin["correction"]]
+        actions = data.actions[data.episode_slice(row)][:, :6]
+        mean = actions.mean(axis=0)
+        scale = np.where(np.arange(6) < 3, 1.0, 0.3)  # compare metres with radians at a person's scale
+        dominant = int(np.argmax(np.abs(mean) * scale))
+        matches += dominant == primitive.axis and np.sign(mean[primitive.axis]) == primitive.sign
+        total += 1
+    assert total >= 10 and matches / total >= 0.8
