@@ -1,6 +1,6 @@
 import numpy as np
 
-from lilac.world.scene import MARBLES
+from lilac.world.objects import MARBLES
 from lilac.world.sim import STATE_OBJECTS, state_names
 
 FREE = ("paper_ball", "blue_marker", "red_marker", "book", "shelf_book", "yellow_cup", "green_cup", *MARBLES)

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lilac.world import layout as L
-from lilac.world.scene import MARBLES
+from lilac.world.objects import MARBLES
 from lilac.world.tasks import (
     SubtaskTracker,
     book_inside_fraction,

@@ -15,9 +15,10 @@ import numpy as np
 
 from lilac.world import layout as L
 from lilac.world.controller import CartesianController, ControllerConfig, gripper_command
+from lilac.world.objects import MARBLES, neighbour_offset
 from lilac.world.rotations import relative_euler
 from lilac.world.safety import SafetyLimits, validate_action
-from lilac.world.scene import MARBLES, build_model, neighbour_offset
+from lilac.world.scene import build_model
 
 # Objects whose xyz enters the state, in this fixed order. Bodies, except: drawer_knob and
 # bookshelf_slot are sites (the knob's grasp point, the slot's centre) and marbles is the

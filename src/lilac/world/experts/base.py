@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_CLOSED, GRIPPER_NONE, GRIPPER_OPEN, GRIPPER_OPEN_CMD  # noqa: F401
+from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_CLOSED, GRIPPER_NONE, GRIPPER_OPEN, GRIPPER_OPEN_CMD
 from lilac.world.rotations import rotvec_between
 from lilac.world.sim import DeskSim
 from lilac.world.tasks import MIN_GRASP_OPENING
