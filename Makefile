@@ -27,6 +27,7 @@ demo: setup
 	test -f $(OUT)/data/meta/info.json || $(VENV)/bin/lilac data generate --out $(OUT)/data --seed 0
 	$(VENV)/bin/lilac data validate $(OUT)/data
 	$(VENV)/bin/lilac data info $(OUT)/data
+	$(VENV)/bin/lilac language eval --data $(OUT)/data
 
 test: setup
 	$(PY) -m pytest -q
@@ -41,6 +42,7 @@ lint: setup
 bench: setup
 	$(PY) benchmarks/world_bench.py
 	$(PY) benchmarks/data_bench.py
+	$(PY) benchmarks/language_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -64,3 +64,21 @@ def test_data_commands_refuse_bad_paths(tmp_path: Path):
     assert proc.returncode == 2 and "not empty" in proc.stderr
     proc = run("data", "validate", str(tmp_path / "junk"), "--json")
     assert proc.returncode == 1 and "not a dataset" in json.loads(proc.stdout)["problems"][0]
+
+
+def test_language_label_and_match(tiny_dataset):
+    proc = run("language", "label", "--json", "no, the blue!", "move the robot left", "never mind", "")
+    assert proc.returncode == 0, proc.stderr
+    labels = json.loads(proc.stdout)["labels"]
+    assert [(r["alpha"], r["act"]) for r in labels] == [
+        (1.0, "correction"),
+        (0.0, "correction"),
+        (None, "undo"),
+        (None, "none"),
+    ]
+    proc = run("language", "match", "--data", str(tiny_dataset), "--json", "what time is it")
+    assert proc.returncode == 0, proc.stderr
+    (match,) = json.loads(proc.stdout)["matches"]
+    assert not match["accepted"] and len(match["suggestions"]) == 3
+    proc = run("language", "label", "--backend", "llm", "--base-url", "http://127.0.0.1:9/v1", "left")
+    assert proc.returncode == 2 and "cannot reach the labeling server" in proc.stderr

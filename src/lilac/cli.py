@@ -12,6 +12,7 @@ from collections.abc import Callable
 import tyro
 
 from lilac.commands import data as data_commands
+from lilac.commands import language as language_commands
 from lilac.commands import world as world_commands
 
 # (group, command) -> (arguments dataclass, function taking it and returning an exit code)
@@ -21,6 +22,9 @@ COMMANDS: dict[tuple[str, str], tuple[type, Callable]] = {
     ("data", "generate"): (data_commands.GenerateArgs, data_commands.run_generate),
     ("data", "validate"): (data_commands.ValidateArgs, data_commands.run_validate),
     ("data", "info"): (data_commands.InfoArgs, data_commands.run_info),
+    ("language", "label"): (language_commands.LabelArgs, language_commands.run_label),
+    ("language", "match"): (language_commands.MatchArgs, language_commands.run_match),
+    ("language", "eval"): (language_commands.EvalArgs, language_commands.run_eval),
 }
 
 

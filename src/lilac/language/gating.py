@@ -1,0 +1,227 @@
+"""Alpha gating without GPT-3: does an utterance need the scene (1) or only the user's frame (0)?
+
+Three labelers behind one interface, ``label(texts) -> list[float]``:
+
+- ``OfflineLabeler`` (default, no server): first what the world knows — if the utterance names an
+  object or an attribute of one in the scene (``SCENE_TERMS``: the state's objects, their colours,
+  and common synonyms), it must be grounded: alpha 1. Otherwise a few-shot nearest-neighbour vote
+  over sentence embeddings of the built-in labelled examples (``EXAMPLES``) decides; they cover
+  null referents ("move the robot left": 0), implicit referents ("no, the blue one!": 1 through
+  its colour) and anaphora ("go back over there": 1, "tilt it down": 0).
+- ``LLMLabeler``: any OpenAI-compatible chat-completions server, few-shot prompt, JSON answer.
+- ``ManualLabeler``: the labels a dataset already carries (its ground-truth kinds).
+
+Labels are computed once per exemplar and stored with a run; inference never needs a labeler.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lilac.data.recorder import atomic_write_bytes
+
+# Object words of the desk, with colours and synonyms people use for them.
+SCENE_TERMS = frozenset(
+    """paper ball trash bin garbage rubbish wastebasket can blue red marker markers pen pens felt shelf tin
+    holder pot drawer knob handle cabinet book books bookshelf bookcase slot spine yellow green cup cups mug
+    mugs marble marbles bowl plant succulent water table desk""".split()
+)
+
+# The few-shot set of the offline labeler (and of the LLM prompt): (utterance, alpha).
+EXAMPLES: tuple[tuple[str, float], ...] = (
+    ("move to the right", 0.0),
+    ("go left a little", 0.0),
+    ("move the robot left", 0.0),
+    ("a bit higher", 0.0),
+    ("lower", 0.0),
+    ("go down slowly", 0.0),
+    ("move forward", 0.0),
+    ("come back towards me", 0.0),
+    ("tilt down a little bit", 0.0),
+    ("tilt it up", 0.0),
+    ("angle the gripper down", 0.0),
+    ("lean left", 0.0),
+    ("roll to the right", 0.0),
+    ("rotate clockwise", 0.0),
+    ("twist the hand counterclockwise", 0.0),
+    ("rapidly twist to the front", 0.0),
+    ("slower", 0.0),
+    ("a little more", 0.0),
+    ("further", 0.0),
+    ("push it forward a bit", 0.0),
+    ("raise the arm", 0.0),
+    ("turn the gripper to the left", 0.0),
+    ("towards the bookshelf", 1.0),
+    ("go to the knob", 1.0),
+    ("over the bowl", 1.0),
+    ("no, the blue one", 1.0),
+    ("the red one instead", 1.0),
+    ("go back over there", 1.0),
+    ("move closer to it", 1.0),
+    ("next to the cup", 1.0),
+    ("above the bin", 1.0),
+    ("pick up the book and put it on the shelf", 1.0),
+    ("open the drawer", 1.0),
+    ("throw the paper away", 1.0),
+    ("water the plant", 1.0),
+    ("put the marker in the holder", 1.0),
+    ("grab it", 1.0),
+    ("aim for the handle", 1.0),
+    ("back to where it was", 1.0),
+    ("that one", 1.0),
+)
+
+
+class LabelerError(RuntimeError):
+    """A labeler could not produce labels (unreachable server, nonsense answers)."""
+
+
+def _words(text: str) -> list[str]:
+    return re.findall(r"[a-z]+", text.lower())
+
+
+class OfflineLabeler:
+    name = "offline"
+
+    def __init__(self, encoder, k: int = 3, scene_terms: frozenset[str] = SCENE_TERMS):
+        self.encoder, self.k, self.scene_terms = encoder, k, scene_terms
+        self._vectors = encoder.encode([t for t, _ in EXAMPLES])
+        self._alphas = np.array([a for _, a in EXAMPLES])
+
+    def explain(self, text: str) -> tuple[float, str]:
+        """The label and why."""
+        named = sorted(set(_words(text)) & self.scene_terms)
+        if named:
+            return 1.0, f"names the scene's {', '.join(named)}"
+        sims = self._vectors @ self.encoder.encode([text])[0]
+        top = np.argsort(-sims)[: self.k]
+        vote = float(np.average(self._alphas[top], weights=np.maximum(sims[top], 1e-3)))
+        nearest = EXAMPLES[int(top[0])][0]
+        return (1.0 if vote >= 0.5 else 0.0), f"like {nearest!r} (vote {vote:.2f})"
+
+    def label(self, texts: list[str]) -> list[float]:
+        return [self.explain(t)[0] for t in texts]
+
+
+class ManualLabeler:
+    """Labels given in the data: ``{utterance: alpha}`` (e.g. from a dataset's true kinds)."""
+
+    name = "manual"
+
+    def __init__(self, labels: dict[str, float]):
+        self.labels = dict(labels)
+
+    def label(self, texts: list[str]) -> list[float]:
+        missing = [t for t in texts if t not in self.labels]
+        if missing:
+            raise LabelerError(f"no manual label for {missing[0]!r} (and {len(missing) - 1} more)")
+        return [float(self.labels[t]) for t in texts]
+
+
+SYSTEM_PROMPT = (
+    "You label commands given to a robot arm. Answer whether the command can be carried out with no "
+    "information about the environment: a pure direction or rotation of the robot's hand in the user's "
+    'frame ("move left", "tilt down a little bit", "rapidly twist to the front") can: answer {"alpha": 0}. '
+    'A command that refers to objects, places or goals, explicitly or not ("towards the bookshelf", '
+    '"no, the blue one", "open the drawer", "back over there") cannot: answer {"alpha": 1}. '
+    'Reply with only a JSON object {"alpha": 0} or {"alpha": 1}.'
+)
+
+
+class LLMLabeler:
+    """An OpenAI-compatible chat-completions server (llama.cpp, Ollama, vLLM, a hosted API)."""
+
+    name = "llm"
+
+    def __init__(
+        self,
+        base_url: str | None = None,
+        api_key: str | None = None,
+        model: str | None = None,
+        retries: int = 3,
+        timeout: float = 20.0,
+        cache_path: str | Path | None = None,
+    ):
+        import os
+
+        from openai import OpenAI
+
+        self.base_url = base_url or os.environ.get("OPENAI_BASE_URL")
+        if not self.base_url:
+            raise LabelerError(
+                "the llm labeler needs a server: set OPENAI_BASE_URL (and OPENAI_MODEL) or pass --base-url"
+            )
+        self.model = model or os.environ.get("OPENAI_MODEL", "default")
+        key = api_key or os.environ.get("OPENAI_API_KEY") or "not-needed"  # local servers accept any key
+        self._client = OpenAI(base_url=self.base_url, api_key=key, max_retries=0, timeout=timeout)
+        self.retries = retries
+        self.cache_path = Path(cache_path) if cache_path else None
+        self._cache: dict[str, float] = {}
+        if self.cache_path and self.cache_path.exists():
+            self._cache = json.loads(self.cache_path.read_text())
+
+    def _messages(self, text: str) -> list[dict]:
+        shots = []
+        for example, alpha in EXAMPLES[::4]:
+            shots += [
+                {"role": "user", "content": example},
+                {"role": "assistant", "content": json.dumps({"alpha": int(alpha)})},
+            ]
+        return [{"role": "system", "content": SYSTEM_PROMPT}, *shots, {"role": "user", "content": text}]
+
+    @staticmethod
+    def parse(reply: str | None) -> float | None:
+        """The alpha in a reply, or None when the reply is not a valid answer."""
+        if not reply:
+            return None
+        found = re.search(r"\{.*?\}", reply, re.DOTALL)
+        try:
+            value = json.loads(found.group(0) if found else reply).get("alpha")
+        except (json.JSONDecodeError, AttributeError):
+            return None
+        if isinstance(value, bool) or value not in (0, 1, 0.0, 1.0):
+            return None
+        return float(value)
+
+    def label_one(self, text: str) -> float:
+        key = f"{self.model}\n{text}"
+        if key in self._cache:
+            return self._cache[key]
+        import openai
+
+        last = ""
+        for attempt in range(self.retries):
+            try:
+                response = self._client.chat.completions.create(
+                    model=self.model,
+                    messages=self._messages(text),
+                    temperature=0,
+                    max_tokens=20,
+                    response_format={"type": "json_object"},
+                )
+            except openai.APIConnectionError:
+                raise LabelerError(f"cannot reach the labeling server at {self.base_url}") from None
+            except openai.APIStatusError as exc:
+                last = f"HTTP {exc.status_code}"
+            else:
+                reply = response.choices[0].message.content if response.choices else None
+                alpha = self.parse(reply)
+                if alpha is not None:
+                    self._cache[key] = alpha
+                    if self.cache_path:
+                        atomic_write_bytes(self.cache_path, json.dumps(self._cache).encode())
+                    return alpha
+                last = repr((reply or "")[:60])
+            time.sleep(0.2 * (attempt + 1))
+        raise LabelerError(
+            f'the server at {self.base_url} gave no valid {{"alpha": 0 or 1}} for {text!r} '
+            f"in {self.retries} tries (last answer: {last})"
+        )
+
+    def label(self, texts: list[str]) -> list[float]:
+        return [self.label_one(t) for t in texts]

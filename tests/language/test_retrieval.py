@@ -1,0 +1,50 @@
+import numpy as np
+
+from lilac.language.evaluate import UNRELATED, calibrate, retrieval
+
+
+def test_encoder_gives_unit_vectors_and_caches_them(encoder):
+    a = encoder.encode(["tilt down a little bit", "towards the knob"])
+    assert a.shape == (2, 384)
+    np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1.0, atol=1e-5)
+    assert encoder.path.exists() and encoder.name in encoder.path.name
+    np.testing.assert_allclose(encoder.encode(["towards the knob"])[0], a[1], atol=1e-6)
+
+
+def test_held_out_paraphrases_retrieve_their_meaning_and_unrelated_text_is_refused(training_index):
+    report = retrieval(training_index)
+    assert report["retrieval_accuracy"] >= 0.9, report["retrieval_misses"]
+    assert report["false_accept_rate"] <= 0.05, report["false_accepts"]
+
+
+def test_refusal_keeps_the_stack_and_suggests(training_index):
+    m = training_index.match("what's the weather like tomorrow")
+    assert not m.accepted and m.exemplar is None and m.alpha is None and m.act == "none"
+    assert len(m.suggestions) == 3 and "not understood" in m.reason
+
+
+def test_bad_input_never_matches(training_index):
+    for text in ("", "x" * 10_000, "\x07beep", "поверни налево"):
+        m = training_index.match(text)
+        assert not m.accepted and m.exemplar is None and m.reason
+
+
+def test_model_sees_the_exemplar_not_the_text(training_index):
+    m = training_index.match("scoot a little to the right")
+    assert m.accepted and m.exemplar in {
+        "no, to the right",
+        "a bit to the right",
+        "move right",
+        "go right",
+        "more to the right",
+    }
+    assert m.kind == "directional" and m.alpha == 0.0 and m.act == "correction"
+    control = training_index.match("no, the other way")
+    assert control.accepted and control.act == "reverse" and control.exemplar is None
+
+
+def test_calibration_reports_both_sides(training_index):
+    c = calibrate(training_index)
+    low, high = c["unrelated_similarity"]
+    assert low < high < c["paraphrase_similarity"][1]
+    assert len(UNRELATED) >= 30
