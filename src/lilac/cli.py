@@ -1,4 +1,4 @@
-"""The ``lilac`` command line: ``lilac <group> <command> [--options]``, one dataclass per command.
+"""The ``lilac`` command line: ``lilac [group] <command> [--options]``, one dataclass per command.
 
 Each command's arguments are a dataclass whose field docstrings become its ``--help`` (tyro).
 Errors the user can fix (a bad task name, a missing file) end in one line on stderr and exit 2.
@@ -13,10 +13,13 @@ import tyro
 
 from lilac.commands import data as data_commands
 from lilac.commands import language as language_commands
+from lilac.commands import train as train_commands
 from lilac.commands import world as world_commands
 
-# (group, command) -> (arguments dataclass, function taking it and returning an exit code)
-COMMANDS: dict[tuple[str, str], tuple[type, Callable]] = {
+# (group, command) or (command,) -> (arguments dataclass, function taking it and returning an exit code)
+COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
+    ("train",): (train_commands.TrainArgs, train_commands.run_train),
+    ("info",): (train_commands.InfoArgs, train_commands.run_info),
     ("world", "check"): (world_commands.CheckArgs, world_commands.check),
     ("world", "render"): (world_commands.RenderArgs, world_commands.render),
     ("data", "generate"): (data_commands.GenerateArgs, data_commands.run_generate),
@@ -30,24 +33,25 @@ COMMANDS: dict[tuple[str, str], tuple[type, Callable]] = {
 
 def _usage() -> str:
     lines = ["usage: lilac <group> <command> [options]   (lilac <group> <command> --help)", "", "commands:"]
-    for (group, name), (args_type, _) in COMMANDS.items():
+    for key, (args_type, _) in COMMANDS.items():
         summary = (args_type.__doc__ or "").strip().splitlines()[0]
-        lines.append(f"  lilac {group} {name:<10} {summary}")
+        lines.append(f"  lilac {' '.join(key):<16} {summary}")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    key = tuple(argv[:2])
-    if len(argv) < 2 or key not in COMMANDS:
-        print(_usage(), file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
-        return 0 if not argv or argv[0] in ("-h", "--help") else 2
+    key = next((k for k in (tuple(argv[:2]), tuple(argv[:1])) if k in COMMANDS), None)
+    if key is None:
+        asked_for_help = not argv or argv[0] in ("-h", "--help")
+        print(_usage(), file=sys.stdout if asked_for_help else sys.stderr)
+        return 0 if asked_for_help else 2
     args_type, run = COMMANDS[key]
-    args = tyro.cli(args_type, args=argv[2:], prog=f"lilac {key[0]} {key[1]}")
+    args = tyro.cli(args_type, args=argv[len(key) :], prog=f"lilac {' '.join(key)}")
     try:
         return int(run(args) or 0)
     except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:
-        print(f"lilac {key[0]} {key[1]}: error: {exc}", file=sys.stderr)
+        print(f"lilac {' '.join(key)}: error: {exc}", file=sys.stderr)
         return 2
 
 

@@ -1,0 +1,26 @@
+"""One configuration for the three models; stored in a run's config.json."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+MODEL_KINDS = ("lilac", "lila", "imitation")
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    kind: str = "lilac"  # lilac | lila | imitation
+    state_dim: int = 56  # length of the world's state vector
+    language_dim: int = 384  # frozen sentence-embedding size (MiniLM-L6)
+    hidden: int = 128  # m in the paper: width of every MLP
+    action_dim: int = 6  # k: the end-effector delta (dx, dy, dz, droll, dpitch, dyaw)
+    latent_dim: int = 2  # d: joystick axes (latent models only)
+    history: int = 10  # imitation only: 1 s of states at 10 Hz
+    heads: int = 4  # imitation only: attention heads of its 2-layer Transformer
+    gripper_classes: int = 3  # imitation only: none / close / open
+
+    def __post_init__(self):
+        if self.kind not in MODEL_KINDS:
+            raise ValueError(f"model kind must be one of {MODEL_KINDS}, got {self.kind!r}")
+        if not 1 <= self.latent_dim <= self.action_dim:
+            raise ValueError(f"latent_dim must be in 1..{self.action_dim}, got {self.latent_dim}")

@@ -1,0 +1,72 @@
+"""Building blocks shared by the models."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+def mlp(inputs: int, hidden: int, outputs: int) -> nn.Sequential:
+    """The paper's two-layer MLP: Linear -> GELU -> Linear."""
+    return nn.Sequential(nn.Linear(inputs, hidden), nn.GELU(), nn.Linear(hidden, outputs))
+
+
+class StateEncoder(nn.Module):
+    """BatchNorm on the raw state (the paper's one normalisation layer), then a two-layer MLP."""
+
+    def __init__(self, state_dim: int, hidden: int):
+        super().__init__()
+        self.norm = nn.BatchNorm1d(state_dim)
+        self.mlp = mlp(state_dim, hidden, hidden)
+
+    def forward(self, state: torch.Tensor) -> torch.Tensor:
+        return self.mlp(self.norm(state))
+
+
+class FiLMGenerator(nn.Module):
+    """Language embedding -> (gamma, beta), from separate two-layer MLPs as in the paper."""
+
+    def __init__(self, language_dim: int, hidden: int):
+        super().__init__()
+        self.encode = mlp(language_dim, hidden, hidden)  # EncodeLanguage
+        self.gamma = mlp(hidden, hidden, hidden)
+        self.beta = mlp(hidden, hidden, hidden)
+
+    def forward(self, language: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        h = self.encode(language)
+        return self.gamma(h), self.beta(h)
+
+
+def gram_schmidt(vectors: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
+    """Orthonormalise the columns of (..., k, d) with modified Gram-Schmidt; differentiable.
+
+    The original release returned its input unchanged. A column that is (nearly) dependent on the
+    previous ones is replaced by the direction of the standard basis vector least covered so far,
+    so the result always has d orthonormal columns.
+    """
+    columns = []
+    for j in range(vectors.shape[-1]):
+        v = vectors[..., j]
+        for q in columns:
+            v = v - (q * v).sum(-1, keepdim=True) * q
+        norm = v.norm(dim=-1, keepdim=True)
+        if columns and bool((norm < eps).any()):
+            fallback = _least_covered(torch.stack(columns, -1))
+            for q in columns:
+                fallback = fallback - (q * fallback).sum(-1, keepdim=True) * q
+            v = torch.where(norm < eps, fallback, v)
+            norm = v.norm(dim=-1, keepdim=True)
+        elif not columns and bool((norm < eps).any()):
+            e0 = torch.zeros_like(v)
+            e0[..., 0] = 1.0
+            v = torch.where(norm < eps, e0, v)
+            norm = v.norm(dim=-1, keepdim=True)
+        columns.append(v / norm.clamp(min=eps))
+    return torch.stack(columns, dim=-1)
+
+
+def _least_covered(q: torch.Tensor) -> torch.Tensor:
+    """The standard basis vector with the smallest projection onto the columns of q."""
+    coverage = (q**2).sum(-1)  # (..., k)
+    index = coverage.argmin(-1, keepdim=True)
+    return torch.zeros_like(coverage).scatter_(-1, index, 1.0)

@@ -1,0 +1,1 @@
+"""Running a trained policy: the language stack and the per-tick decision."""

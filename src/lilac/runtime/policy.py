@@ -1,0 +1,131 @@
+"""One inference interface for LILAC, LILA and imitation: ``Policy.load(RUN)``.
+
+The language side changes only when the utterance does: on every push, pop or new instruction the
+current exemplar's FiLM parameters (gamma, beta) and alpha are computed once and cached, so a
+control tick runs only the state path (BatchNorm, the state MLP, the projection, Gram-Schmidt).
+
+    policy = Policy.load("runs/lilac")
+    policy.set_instruction("open the drawer")      # -> a Match (accepted or "not understood")
+    policy.push("a bit to the left")                # the stack of section 4.1
+    action = policy.act(state, z)                   # 7-vector for DeskSim.step (gripper: 0)
+    policy.pop()
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from lilac.language.retrieval import ExemplarIndex, Match
+from lilac.models.layers import gram_schmidt
+from lilac.training.run import RunError, load
+
+UNIT_SPEED = 0.02  # per tick, for runs trained on unit-length actions (the original's fixed scale)
+
+
+class Policy:
+    def __init__(self, config: dict, model, index: ExemplarIndex, run: Path):
+        self.config, self.model, self.index, self.run = config, model, index, run
+        self.kind = config["model"]["kind"]
+        norm = config["action_normalisation"]
+        self._mode = norm["mode"]
+        self._scale = np.asarray(norm["scale"], dtype=np.float32) * (UNIT_SPEED if self._mode == "unit" else 1.0)
+        self._z_scale = np.asarray(norm.get("z_scale") or [1.0] * config["model"]["latent_dim"], dtype=np.float32)
+        self._embedding = {e.text: torch.from_numpy(v) for e, v in zip(index.exemplars, index.embeddings, strict=True)}
+        self.instruction: Match | None = None
+        self.stack: list[Match] = []
+        self._cache: tuple | None = None
+
+    @classmethod
+    def load(cls, run: str | Path, encoder=None, state_names: tuple[str, ...] | None = None) -> Policy:
+        """Load a run; ``state_names`` defaults to this world's, and must match the run's."""
+        if state_names is None:
+            from lilac.world.sim import state_names as world_state_names
+
+            state_names = world_state_names()
+        config, model, exemplars, embeddings = load(run, state_names)
+        # A tick is a few hundred small tensor ops: a second thread only adds hand-off latency
+        # (p99 ~5 ms with two threads on this machine, under 1 ms with one).
+        torch.set_num_threads(1)
+        if encoder is None:
+            from lilac.language.encoder import CachedEncoder, SentenceEncoder
+
+            encoder = CachedEncoder(SentenceEncoder())
+        if encoder.name != config["encoder"]:
+            raise RunError(f"{run}: trained with encoder {config['encoder']}, not {encoder.name}")
+        return cls(config, model, ExemplarIndex(exemplars, embeddings, encoder), Path(run))
+
+    # --- language: the stack -----------------------------------------------------------------
+    @property
+    def current(self) -> Match | None:
+        """The utterance the model is conditioned on: the latest correction, else the instruction."""
+        return self.stack[-1] if self.stack else self.instruction
+
+    def set_instruction(self, text: str) -> Match:
+        match = self.index.match(text)
+        if match.accepted and match.exemplar:
+            self.instruction, self.stack = match, []
+            self._cache = None
+        return match
+
+    def push(self, text: str) -> Match:
+        match = self.index.match(text)
+        if match.accepted and match.exemplar:
+            self.stack.append(match)
+            self._cache = None
+        return match
+
+    def pop(self) -> Match | None:
+        popped = self.stack.pop() if self.stack else None
+        self._cache = None
+        return popped
+
+    def _language(self):
+        """(gamma, beta, alpha) of the current utterance, computed once per utterance."""
+        current = self.current
+        if current is None:
+            raise RunError("no instruction yet: call set_instruction() first")
+        if self._cache is None or self._cache[0] is not current:
+            with torch.inference_mode():
+                gamma, beta = self.model.film(self._embedding[current.exemplar].unsqueeze(0))
+            self._cache = (current, gamma, beta, torch.tensor([current.alpha], dtype=torch.float32))
+        return self._cache[1:]
+
+    # --- the tick -----------------------------------------------------------------------------
+    def bases(self, state) -> np.ndarray:
+        """The current control space: k x d, orthonormal in normalised action units."""
+        if self.kind == "imitation":
+            raise RunError("an imitation run has no control space")
+        gamma, beta, alpha = self._language()
+        with torch.inference_mode():
+            h = self.model.fuse(torch.as_tensor(np.asarray(state, np.float32)).unsqueeze(0), alpha, gamma, beta)
+            return gram_schmidt(self.model.projection(h).reshape(1, -1, self._z_scale.size))[0].numpy()
+
+    def act(self, state, z=None) -> np.ndarray:
+        """Latent models: (state, joystick z in [-1, 1]^d). Imitation: ``act(history)`` (T x S states)."""
+        if self.kind == "imitation":
+            return self._imitate(state)
+        z = np.asarray(z, dtype=np.float32).reshape(-1)
+        if z.shape != self._z_scale.shape or not np.all(np.isfinite(z)):
+            raise ValueError(f"z must be {self._z_scale.size} finite numbers, got {z}")
+        delta = self.bases(state) @ (np.clip(z, -1.0, 1.0) * self._z_scale)
+        return np.concatenate([delta * self._scale, [0.0]]).astype(np.float64)
+
+    def _imitate(self, history) -> np.ndarray:
+        history = np.asarray(history, dtype=np.float32)
+        t = self.config["model"]["history"]
+        if history.ndim != 2 or len(history) == 0:
+            raise ValueError("imitation needs a (T, state_dim) history of recent states")
+        history = np.concatenate([np.repeat(history[:1], max(0, t - len(history)), 0), history])[-t:]
+        _, _, _ = self._language()
+        with torch.inference_mode():
+            language = self._embedding[self.current.exemplar].unsqueeze(0)
+            h = torch.from_numpy(history).unsqueeze(0)
+            action, logits = self.model(h, torch.ones(1, t, dtype=torch.bool), language)
+        out = action[0].numpy()
+        if self._mode == "unit":
+            out = out / max(float(np.linalg.norm(out)), 1e-9)
+        gripper = {0: 0.0, 1: 1.0, 2: -1.0}[int(logits[0].argmax())]
+        return np.concatenate([out * self._scale, [gripper]]).astype(np.float64)

@@ -1,0 +1,82 @@
+"""From a dataset to training tensors: (state, utterance, alpha, action) and state histories.
+
+Each demo frame is paired with every instruction its episode was paired with (as the original
+paired each demo with several utterances); a correction frame with its correction's utterance.
+Actions are the 6-DoF deltas, divided per dimension by the training set's standard deviation
+("std" normalisation: metres and radians become comparable), or scaled to unit length ("unit",
+what the original released). The gripper command becomes a class: 0 none, 1 close, 2 open.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lilac.data.dataset import Dataset
+
+NORMALISATIONS = ("std", "unit")
+
+
+@dataclass
+class Samples:
+    states: np.ndarray  # (N, S) float32
+    utterances: np.ndarray  # (N,) index into the exemplar table
+    actions: np.ndarray  # (N, 6) normalised
+    gripper: np.ndarray  # (N,) int64 class
+    history: np.ndarray  # (N, T) frame indices into ``frames`` (imitation); -1 = padding
+    episodes: np.ndarray  # (N,) episode index, for the split
+
+
+def normaliser(actions: np.ndarray, mode: str) -> np.ndarray:
+    """Per-dimension scale such that normalised = action / scale (for "std")."""
+    if mode not in NORMALISATIONS:
+        raise ValueError(f"action normalisation must be one of {NORMALISATIONS}, got {mode!r}")
+    if mode == "std":
+        return np.maximum(actions.std(axis=0), 1e-6).astype(np.float32)
+    return np.ones(actions.shape[1], np.float32)
+
+
+def normalise(actions: np.ndarray, mode: str, scale: np.ndarray) -> np.ndarray:
+    out = actions / scale
+    if mode == "unit":
+        out = out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-9)
+    return out.astype(np.float32)
+
+
+def build_samples(data: Dataset, utterance_index: dict[str, int], history: int) -> Samples:
+    rows = {"states": [], "utterances": [], "actions": [], "gripper": [], "history": [], "episodes": []}
+    for row in data.episodes:
+        part = data.episode_slice(row)
+        events = data.events(row)
+        texts = row["instructions"] if row["source"] == "demo" or not events else [events[0]["utterance"]]
+        n = row["length"]
+        frames = np.arange(part.start, part.stop)
+        # History: the last `history` frames of this episode, the first frame repeated before it.
+        window = frames[np.clip(np.arange(n)[:, None] + np.arange(-history + 1, 1)[None, :], 0, n - 1)]
+        grip = np.select([data.actions[part, 6] > 0.5, data.actions[part, 6] < -0.5], [1, 2], 0)
+        for text in texts:
+            rows["states"].append(data.states[part])
+            rows["utterances"].append(np.full(n, utterance_index[text]))
+            rows["actions"].append(data.actions[part, :6])
+            rows["gripper"].append(grip)
+            rows["history"].append(window)
+            rows["episodes"].append(np.full(n, row["episode_index"]))
+    cat = {k: np.concatenate(v) for k, v in rows.items()}
+    return Samples(
+        cat["states"].astype(np.float32),
+        cat["utterances"].astype(np.int64),
+        cat["actions"].astype(np.float32),
+        cat["gripper"].astype(np.int64),
+        cat["history"].astype(np.int64),
+        cat["episodes"].astype(np.int64),
+    )
+
+
+def split_episodes(data: Dataset, n_val: int, seed: int) -> tuple[set[int], set[int]]:
+    """Hold out ``n_val`` whole episodes (language, trajectory pairs) for validation."""
+    indices = [row["episode_index"] for row in data.episodes]
+    if len(indices) <= n_val:
+        raise ValueError(f"the dataset has {len(indices)} episodes; need more than --val-episodes {n_val}")
+    val = set(np.random.default_rng(seed).choice(indices, size=n_val, replace=False).tolist())
+    return set(indices) - val, val

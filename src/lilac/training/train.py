@@ -1,0 +1,207 @@
+"""Train LILAC, LILA or language-conditioned imitation on a dataset, into a self-contained run.
+
+Section 5 of the paper: AdamW (lr 1e-3, weight decay 0.01), batch 512, 50 epochs, model selection
+by validation loss on held-out (language, trajectory) pairs (5 whole episodes by default, never
+seen in training). Deterministic by seed on CPU (same thread count).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from lilac.data.dataset import load
+from lilac.models.config import ModelConfig
+from lilac.training import run as run_dir
+from lilac.training.samples import build_samples, normalise, normaliser, split_episodes
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    model: str = "lilac"
+    """lilac | lila | imitation."""
+    epochs: int = 50
+    batch_size: int = 512
+    lr: float = 1e-3
+    weight_decay: float = 0.01
+    val_episodes: int = 5
+    """Episodes held out for validation and model selection."""
+    seed: int = 21
+    action_normalisation: str = "std"
+    """std: divide each action dimension by its std; unit: scale each action to unit length (original)."""
+    latent_dim: int = 2
+    labeler: str = "offline"
+    """Who labels alpha for each exemplar: offline | manual (the dataset's true kinds) | llm."""
+
+
+def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
+    state, (table, utt), alpha, action = batch
+    gamma, beta = model.film(table)  # once per distinct utterance, then gathered
+    recon, basis = model.reconstruct_filmed(state, gamma[utt], beta[utt], alpha, action)
+    loss = ((recon - action) ** 2).sum(-1).mean()
+    # How well the demonstrated action fits in the space at all: cos(a, B B^T a).
+    projected = (basis @ (basis.transpose(1, 2) @ action.unsqueeze(-1))).squeeze(-1)
+    cosine = nn.functional.cosine_similarity(projected, action, dim=-1, eps=1e-8)
+    return loss, cosine
+
+
+def _imitation_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
+    history, valid, language, action, gripper = batch
+    pred, logits = model(history, valid, language)
+    loss = ((pred - action) ** 2).sum(-1).mean() + nn.functional.cross_entropy(logits, gripper)
+    return loss, nn.functional.cosine_similarity(pred, action, dim=-1, eps=1e-8)
+
+
+def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=None, progress: bool = True) -> dict:
+    from tqdm import tqdm
+
+    from lilac.language.retrieval import exemplars_from_dataset
+
+    torch.manual_seed(config.seed)
+    torch.use_deterministic_algorithms(True)
+    start = time.perf_counter()
+    data = load(data_dir)
+    if not data.episodes:
+        raise ValueError(f"{data_dir}: the dataset has no episodes")
+    if encoder is None:
+        from lilac.language.encoder import CachedEncoder, SentenceEncoder
+
+        encoder = CachedEncoder(SentenceEncoder())
+    exemplars = exemplars_from_dataset(data)
+    alphas = _label(exemplars, config.labeler, encoder)
+    exemplars = [type(e)(e.text, e.kind, a, e.meaning) for e, a in zip(exemplars, alphas, strict=True)]
+    embeddings = encoder.encode([e.text for e in exemplars])
+    index = {e.text: i for i, e in enumerate(exemplars)}
+
+    model_config = ModelConfig(
+        kind=config.model,
+        state_dim=len(data.state_names),
+        language_dim=embeddings.shape[1],
+        latent_dim=config.latent_dim,
+    )
+    samples = build_samples(data, index, model_config.history)
+    train_eps, val_eps = split_episodes(data, config.val_episodes, config.seed)
+    is_train = np.isin(samples.episodes, list(train_eps))
+    scale = normaliser(samples.actions[is_train], config.action_normalisation)
+    actions = normalise(samples.actions, config.action_normalisation, scale)
+
+    lang = torch.from_numpy(embeddings)
+    alpha_table = torch.tensor([e.alpha for e in exemplars], dtype=torch.float32)
+    frames = torch.from_numpy(data.states)
+    tensors = {
+        "state": torch.from_numpy(samples.states),
+        "utt": torch.from_numpy(samples.utterances),
+        "action": torch.from_numpy(actions),
+        "gripper": torch.from_numpy(samples.gripper),
+        "history": torch.from_numpy(samples.history),
+    }
+
+    def batch_of(idx: torch.Tensor):
+        utt = tensors["utt"][idx]
+        if config.model == "imitation":
+            hist = tensors["history"][idx]
+            valid = torch.ones_like(hist, dtype=torch.bool)
+            return frames[hist], valid, lang[utt], tensors["action"][idx], tensors["gripper"][idx]
+        return tensors["state"][idx], (lang, utt), alpha_table[utt], tensors["action"][idx]
+
+    from lilac.models.imitation import ImitationPolicy
+    from lilac.models.lilac import LatentActionModel
+
+    model = ImitationPolicy(model_config) if config.model == "imitation" else LatentActionModel(model_config)
+    loss_fn = _imitation_loss if config.model == "imitation" else _latent_loss
+    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    train_idx = torch.from_numpy(np.flatnonzero(is_train))
+    val_idx = torch.from_numpy(np.flatnonzero(~is_train))
+    generator = torch.Generator().manual_seed(config.seed)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics_path = out / "metrics.jsonl"
+    metrics_path.write_text("")
+    best = {"val_loss": float("inf"), "epoch": -1, "state": None}
+    for epoch in tqdm(range(config.epochs), desc=f"train {config.model}", unit="epoch", disable=not progress):
+        model.train()
+        order = train_idx[torch.randperm(len(train_idx), generator=generator)]
+        losses = []
+        for i in range(0, len(order), config.batch_size):
+            loss, _ = loss_fn(model, batch_of(order[i : i + config.batch_size]))
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            losses.append(loss.item())
+        model.eval()
+        with torch.no_grad():
+            val_loss, val_cos = loss_fn(model, batch_of(val_idx))
+        row = {
+            "epoch": epoch,
+            "train_loss": float(np.mean(losses)),
+            "val_loss": float(val_loss),
+            "val_cosine": float(val_cos.mean()),
+        }
+        with metrics_path.open("a") as handle:
+            handle.write(json.dumps(row) + "\n")
+        if row["val_loss"] < best["val_loss"]:
+            best = {
+                "val_loss": row["val_loss"],
+                "epoch": epoch,
+                "state": {k: v.clone() for k, v in model.state_dict().items()},
+                "val_cosine": row["val_cosine"],
+            }
+    model.load_state_dict(best["state"])
+    z_scale = _z_scale(model, batch_of, train_idx) if config.model != "imitation" else None
+    seconds = time.perf_counter() - start
+    summary = {
+        "model": config.model,
+        "parameters": int(sum(p.numel() for p in model.parameters())),
+        "best_epoch": best["epoch"],
+        "val_loss": best["val_loss"],
+        "val_cosine": best["val_cosine"],
+        "train_seconds": round(seconds, 2),
+        "state_dim": model_config.state_dim,
+        "action_dim": model_config.action_dim,
+        "latent_dim": model_config.latent_dim if config.model != "imitation" else None,
+        "train_samples": int(len(train_idx)),
+        "val_samples": int(len(val_idx)),
+        "val_episodes": sorted(val_eps),
+    }
+    run_dir.save(
+        out,
+        model_config,
+        best["state"],
+        exemplars,
+        embeddings,
+        data.state_names,
+        {"mode": config.action_normalisation, "scale": scale.tolist(), "z_scale": z_scale},
+        encoder.name,
+        asdict(config),
+        summary,
+    )
+    run_dir.plot_losses(out)
+    return summary
+
+
+def _z_scale(model, batch_of, train_idx: torch.Tensor) -> list[float]:
+    """Per-axis 95th percentile of |z| on the training data: a full joystick deflection."""
+    model.eval()
+    with torch.no_grad():
+        state, (table, utt), alpha, action = batch_of(train_idx)
+        gamma, beta = model.film(table)
+        z = model.compress(torch.cat([model.fuse(state, alpha, gamma[utt], beta[utt]), action], dim=-1))
+    return [float(v) for v in torch.quantile(z.abs(), 0.95, dim=0).clamp(min=1e-3)]
+
+
+def _label(exemplars, labeler: str, encoder) -> list[float]:
+    from lilac.language import gating
+
+    if labeler == "manual":
+        return [e.alpha for e in exemplars]  # the dataset's ground-truth kinds
+    if labeler == "offline":
+        return gating.OfflineLabeler(encoder).label([e.text for e in exemplars])
+    if labeler == "llm":
+        return gating.LLMLabeler().label([e.text for e in exemplars])
+    raise ValueError(f"labeler must be offline, manual or llm, got {labeler!r}")

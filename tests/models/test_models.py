@@ -1,0 +1,77 @@
+import pytest
+import torch
+
+from lilac.models.config import ModelConfig
+from lilac.models.imitation import ImitationPolicy
+from lilac.models.layers import gram_schmidt
+from lilac.models.lilac import LatentActionModel
+
+
+def test_gram_schmidt_gives_orthonormal_columns():
+    torch.manual_seed(0)
+    q = gram_schmidt(torch.randn(64, 6, 2))
+    eye = q.transpose(1, 2) @ q
+    torch.testing.assert_close(eye, torch.eye(2).expand(64, 2, 2), atol=1e-5, rtol=0)
+    q3 = gram_schmidt(torch.randn(8, 6, 3))
+    torch.testing.assert_close(q3.transpose(1, 2) @ q3, torch.eye(3).expand(8, 3, 3), atol=1e-5, rtol=0)
+
+
+def test_gram_schmidt_keeps_the_first_direction_and_span():
+    v = torch.tensor([[[2.0, 1.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]])
+    q = gram_schmidt(v)
+    torch.testing.assert_close(q[0, :, 0], torch.tensor([1.0, 0, 0, 0, 0, 0]))
+    torch.testing.assert_close(q[0, :, 1], torch.tensor([0.0, 1, 0, 0, 0, 0]))
+
+
+def test_gram_schmidt_passes_gradients():
+    v = torch.randn(4, 6, 2, requires_grad=True)
+    (gram_schmidt(v) * torch.randn(4, 6, 2)).sum().backward()
+    assert v.grad is not None and torch.isfinite(v.grad).all() and v.grad.abs().sum() > 0
+
+
+@pytest.mark.parametrize("degenerate", ["parallel", "zero"])
+def test_gram_schmidt_handles_degenerate_inputs(degenerate):
+    col = torch.tensor([1.0, 2.0, 0.0, 0.0, 0.0, 0.0])
+    second = 3 * col if degenerate == "parallel" else torch.zeros(6)
+    first = torch.zeros(6) if degenerate == "zero" else col
+    q = gram_schmidt(torch.stack([first, second], -1).unsqueeze(0))
+    assert torch.isfinite(q).all()
+    torch.testing.assert_close(q[0].T @ q[0], torch.eye(2), atol=1e-5, rtol=0)
+
+
+def _inputs(batch=16):
+    torch.manual_seed(1)
+    return torch.randn(batch, 56), torch.randn(batch, 384), torch.randn(batch, 2)
+
+
+def test_alpha_zero_makes_lilac_independent_of_the_state():
+    model = LatentActionModel(ModelConfig(kind="lilac")).eval()
+    state, language, z = _inputs()
+    language = language[:1].expand(16, -1)
+    z = z[:1].expand(16, -1)
+    a0 = model(state, language, torch.zeros(16), z)
+    torch.testing.assert_close(a0, a0[:1].expand(16, -1))
+    a1 = model(state, language, torch.ones(16), z)
+    assert (a1 - a1[:1]).abs().max() > 1e-4  # with alpha 1 the state matters
+
+
+def test_lila_ignores_alpha_and_z_zero_gives_zero_action():
+    model = LatentActionModel(ModelConfig(kind="lila")).eval()
+    state, language, z = _inputs()
+    torch.testing.assert_close(model(state, language, torch.zeros(16), z), model(state, language, torch.ones(16), z))
+    assert model(state, language, torch.ones(16), torch.zeros(16, 2)).abs().max() == 0
+
+
+def test_parameter_counts():
+    lilac = sum(p.numel() for p in LatentActionModel(ModelConfig()).parameters())
+    assert 180_000 < lilac < 200_000  # the paper: about 188K
+    imitation = ImitationPolicy(ModelConfig(kind="imitation"))
+    out, logits = imitation(torch.randn(3, 10, 56), torch.ones(3, 10, dtype=torch.bool), torch.randn(3, 384))
+    assert out.shape == (3, 6) and logits.shape == (3, 3)
+
+
+def test_bad_configs_are_refused():
+    with pytest.raises(ValueError, match="model kind"):
+        ModelConfig(kind="gpt")
+    with pytest.raises(ValueError, match="latent_dim"):
+        ModelConfig(latent_dim=7)

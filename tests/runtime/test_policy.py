@@ -1,0 +1,64 @@
+import shutil
+
+import numpy as np
+import pytest
+
+from lilac.runtime.policy import Policy
+from lilac.training.run import RunError
+from lilac.world.sim import state_names
+
+
+@pytest.fixture()
+def policy(tiny_run, encoder):
+    return Policy.load(tiny_run, encoder=encoder)
+
+
+def test_stack_push_pop_and_actions(policy, sim):
+    sim.reset(2)
+    state = sim.state()
+    with pytest.raises(RunError, match="no instruction"):
+        policy.act(state, [0.5, 0.0])
+    assert policy.set_instruction("open the drawer").accepted
+    base = policy.act(state, [1.0, 0.0])
+    assert base.shape == (7,) and base[6] == 0.0 and np.abs(base[:6]).max() > 0
+    np.testing.assert_array_equal(policy.act(state, [0.0, 0.0]), np.zeros(7))
+    b = policy.bases(state)
+    np.testing.assert_allclose(b.T @ b, np.eye(2), atol=1e-5)
+    match = policy.push("a bit to the left")
+    assert match.accepted and policy.current is match
+    assert not np.allclose(policy.act(state, [1.0, 0.0]), base)
+    assert not policy.push("what's the weather like").accepted and len(policy.stack) == 1
+    policy.pop()
+    np.testing.assert_allclose(policy.act(state, [1.0, 0.0]), base)
+    with pytest.raises(ValueError, match="finite"):
+        policy.act(state, [np.nan, 0.0])
+
+
+def test_checkpoint_round_trip_gives_identical_outputs(tiny_run, encoder, sim):
+    sim.reset(4)
+    state = sim.state()
+    outputs = []
+    for _ in range(2):
+        p = Policy.load(tiny_run, encoder=encoder)
+        p.set_instruction("throw the paper in the bin")
+        outputs.append(p.act(state, [0.3, -0.7]))
+    np.testing.assert_array_equal(outputs[0], outputs[1])
+
+
+def test_corrupted_or_mismatched_runs_are_refused(tiny_run, encoder, tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(tiny_run, bad)
+    weights = bad / "model.safetensors"
+    data = bytearray(weights.read_bytes())
+    data[-10] ^= 0xFF
+    weights.write_bytes(bytes(data))
+    with pytest.raises(RunError, match="model.safetensors: corrupted"):
+        Policy.load(bad, encoder=encoder)
+    shutil.copy(tiny_run / "model.safetensors", weights)
+    (bad / "config.json").write_text("{oops")
+    with pytest.raises(RunError, match="config.json: corrupted"):
+        Policy.load(bad, encoder=encoder)
+    with pytest.raises(RunError, match="different state"):
+        Policy.load(tiny_run, encoder=encoder, state_names=state_names()[:-3])
+    with pytest.raises(RunError, match="not a run directory"):
+        Policy.load(tmp_path / "nowhere", encoder=encoder)
