@@ -28,6 +28,8 @@ demo: setup
 	$(VENV)/bin/lilac data validate $(OUT)/data
 	$(VENV)/bin/lilac data info $(OUT)/data
 	$(VENV)/bin/lilac language eval --data $(OUT)/data
+	test -f $(OUT)/runs/lilac/config.json || $(VENV)/bin/lilac train --model lilac --data $(OUT)/data --out $(OUT)/runs/lilac
+	$(VENV)/bin/lilac info $(OUT)/runs/lilac
 
 test: setup
 	$(PY) -m pytest -q
