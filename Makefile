@@ -45,6 +45,8 @@ bench: setup
 	$(PY) benchmarks/world_bench.py
 	$(PY) benchmarks/data_bench.py
 	$(PY) benchmarks/language_bench.py
+	$(PY) benchmarks/train_bench.py --data $(OUT)/data
+	$(PY) benchmarks/policy_bench.py --run $(OUT)/runs/lilac
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -48,3 +48,15 @@ def test_calibration_reports_both_sides(training_index):
     low, high = c["unrelated_similarity"]
     assert low < high < c["paraphrase_similarity"][1]
     assert len(UNRELATED) >= 30
+
+
+def test_an_encoder_folder_that_is_not_a_model_is_refused(tmp_path, monkeypatch):
+    import pytest
+
+    from lilac.language.encoder import EncoderError, SentenceEncoder
+
+    with pytest.raises(EncoderError, match="not a local transformer model folder"):
+        SentenceEncoder(tmp_path)
+    monkeypatch.setenv("LILAC_ENCODER", str(tmp_path / "missing"))
+    with pytest.raises(EncoderError, match="missing: not a local transformer model folder"):
+        SentenceEncoder()
