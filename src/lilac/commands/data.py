@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated
 
@@ -18,14 +18,7 @@ class GenerateArgs:
 
     out: Path = Path("data/default")
     """Dataset directory to create (must not exist, or be empty)."""
-    demos_per_task: int = 10
-    """Full-task demonstrations per task."""
-    segments_per_correction: int = 10
-    """Correction segments per directional primitive and per referent."""
-    seed: int = 0
-    """Master seed; the same seed gives byte-identical episodes."""
-    workers: int = 0
-    """Worker processes (0: one per core)."""
+    config: Annotated[GenerateConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=GenerateConfig)
     json: bool = False
     """Print the summary as JSON."""
 
@@ -55,14 +48,14 @@ class InfoArgs:
 def run_generate(args: GenerateArgs) -> int:
     from tqdm import tqdm
 
-    if args.demos_per_task < 1 or args.segments_per_correction < 0:
+    config = args.config
+    if config.demos_per_task < 1 or config.segments_per_correction < 0:
         raise ValueError("--demos-per-task must be at least 1 and --segments-per-correction at least 0")
     if args.out.exists() and any(args.out.iterdir()):
         raise ValueError(f"{args.out} exists and is not empty; choose a new --out")
-    config = GenerateConfig(args.demos_per_task, args.segments_per_correction, seed=args.seed, workers=args.workers)
     from lilac.data.generate import TASKS
 
-    with tqdm(total=len(TASKS) * args.demos_per_task, desc="demos", unit="demo", disable=args.json) as bar:
+    with tqdm(total=len(TASKS) * config.demos_per_task, desc="demos", unit="demo", disable=args.json) as bar:
         summary = generate(args.out, config, progress=bar.update)
     print(json.dumps(summary) if args.json else f"wrote {args.out}: {summary}")
     return 0 if not summary["failed"] else 1

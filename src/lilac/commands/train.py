@@ -3,36 +3,24 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated
 
 import tyro
+
+from lilac.training.train import TrainConfig
 
 
 @dataclass
 class TrainArgs:
     """Train LILAC, LILA or imitation on a dataset into a self-contained run directory."""
 
-    model: Literal["lilac", "lila", "imitation"] = "lilac"
-    """Which model."""
     data: Path = Path("out/data")
     """Dataset directory."""
     out: Path = Path("runs/lilac")
     """Run directory to write."""
-    seed: int = 21
-    epochs: int = 50
-    batch_size: int = 512
-    lr: float = 1e-3
-    weight_decay: float = 0.01
-    val_episodes: int = 5
-    """Whole episodes held out for validation and model selection."""
-    latent_dim: int = 2
-    """Joystick axes (latent models)."""
-    action_normalisation: Literal["std", "unit"] = "std"
-    """std: per-dimension standard deviation; unit: unit-length actions (the original release)."""
-    labeler: Literal["offline", "manual", "llm"] = "offline"
-    """Who labels alpha for each exemplar."""
+    config: Annotated[TrainConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=TrainConfig)
     json: bool = False
     """Print the summary as JSON."""
 
@@ -48,23 +36,11 @@ class InfoArgs:
 
 
 def run_train(args: TrainArgs) -> int:
-    from lilac.training.train import TrainConfig, train
+    from lilac.training.train import train
 
     if not args.data.exists():
         raise FileNotFoundError(f"{args.data}: no such dataset (make one with `lilac data generate`)")
-    config = TrainConfig(
-        model=args.model,
-        epochs=args.epochs,
-        batch_size=args.batch_size,
-        lr=args.lr,
-        weight_decay=args.weight_decay,
-        val_episodes=args.val_episodes,
-        seed=args.seed,
-        action_normalisation=args.action_normalisation,
-        latent_dim=args.latent_dim,
-        labeler=args.labeler,
-    )
-    summary = train(args.data, args.out, config, progress=not args.json)
+    summary = train(args.data, args.out, args.config, progress=not args.json)
     print(json.dumps(summary) if args.json else f"wrote {args.out}: {summary}")
     return 0
 

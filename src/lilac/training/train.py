@@ -11,6 +11,7 @@ import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import torch
@@ -24,8 +25,8 @@ from lilac.training.samples import build_samples, normalise, normaliser, split_e
 
 @dataclass(frozen=True)
 class TrainConfig:
-    model: str = "lilac"
-    """lilac | lila | imitation."""
+    model: Literal["lilac", "lila", "imitation"] = "lilac"
+    """Which model."""
     epochs: int = 50
     batch_size: int = 512
     lr: float = 1e-3
@@ -33,11 +34,12 @@ class TrainConfig:
     val_episodes: int = 5
     """Episodes held out for validation and model selection."""
     seed: int = 21
-    action_normalisation: str = "std"
+    action_normalisation: Literal["std", "unit"] = "std"
     """std: divide each action dimension by its std; unit: scale each action to unit length (original)."""
     latent_dim: int = 2
-    labeler: str = "offline"
-    """Who labels alpha for each exemplar: offline | manual (the dataset's true kinds) | llm."""
+    """Joystick axes (latent models)."""
+    labeler: Literal["offline", "manual", "llm"] = "offline"
+    """Who labels alpha for each exemplar: offline, manual (the dataset's true kinds) or llm."""
 
 
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
