@@ -47,10 +47,10 @@ class RenderArgs:
 
 
 def _episode(job: tuple[str, int]) -> EpisodeResult:
-    from lilac.world.sim import DeskSim
+    from lilac.world.sim import process_sim
 
     task, seed = job
-    return run_expert_episode(DeskSim(), task, seed)
+    return run_expert_episode(process_sim(), task, seed)
 
 
 def check(args: CheckArgs) -> int:

@@ -119,7 +119,7 @@ def _corrections_for(demo_id: int, n_demos: int, config: GenerateConfig) -> list
 def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], str | None]:
     """One demo (task index, repeat) and its corrections, simulated from scratch."""
     from lilac.world.experts import make_expert
-    from lilac.world.sim import DeskSim
+    from lilac.world.sim import process_sim
     from lilac.world.tasks import SubtaskTracker
 
     config, task_id, repeat = args
@@ -130,7 +130,7 @@ def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], 
     scene = _seed(config.seed, 2, demo_id)
     phrasings = list(rng.choice(INSTRUCTIONS[task], size=config.instructions_per_demo, replace=False))
     demo = Segment("demo", task, scene, phrasings, origin={"task": task, "demo": demo_id})
-    sim = DeskSim()
+    sim = process_sim()
     sim.reset(scene)
     expert = make_expert(task, seed=_seed(config.seed, 3, demo_id))
     tracker, taker, snapshots = SubtaskTracker(task), _Taker(sim, demo), []

@@ -7,6 +7,7 @@ scripted experts, the data recorder and the interactive app all drive the robot 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -51,6 +52,16 @@ _FIXTURES = {
 FINGER_BODIES = ("panda/left_finger", "panda/right_finger")
 # Integration state plus the solver's warm start, so a restored run continues bit for bit.
 _SNAPSHOT = mujoco.mjtState.mjSTATE_INTEGRATION | mujoco.mjtState.mjSTATE_WARMSTART
+
+
+@functools.cache
+def process_sim() -> DeskSim:
+    """One default desk per process, for workers that run many episodes (compiling takes ~1 s).
+
+    Every user calls ``reset(seed)`` first, which restores the whole scene, so episodes do not
+    depend on what the sim ran before.
+    """
+    return DeskSim()
 
 
 def state_names() -> tuple[str, ...]:
