@@ -49,7 +49,8 @@ def _read_many(paths: list[Path], root: Path, warn: bool) -> list[tuple[Path, pa
         return [(p, t) for p, t in pool.map(read, paths) if t is not None]
 
 
-def _committed(root: Path, warn: bool) -> tuple[list[dict], dict[int, pa.Table]]:
+def read_committed(root: Path, warn: bool = True) -> tuple[list[dict], dict[int, pa.Table]]:
+    """Committed episode rows in index order, and each one's frames table."""
     rows = []
     for _, table in _read_many(sorted((root / "meta" / "episodes").glob("chunk-*/file-*.parquet")), root, warn):
         rows.extend(table.to_pylist())
@@ -74,7 +75,7 @@ def _committed(root: Path, warn: bool) -> tuple[list[dict], dict[int, pa.Table]]
 
 def committed_episodes(root: Path, warn: bool = True) -> list[dict]:
     """Episode rows whose data file is complete, in index order; partial episodes are skipped."""
-    return _committed(Path(root), warn)[0]
+    return read_committed(Path(root), warn)[0]
 
 
 def _warn(enabled: bool, message: str) -> None:
@@ -111,7 +112,7 @@ class Dataset:
 def load(root: str | Path) -> Dataset:
     root = Path(root)
     info = read_info(root)
-    episodes, data = _committed(root, warn=True)
+    episodes, data = read_committed(root)
     tasks = read_tasks(root)
     state_dim = len(info["features"]["observation.state"]["names"])
     if not episodes:

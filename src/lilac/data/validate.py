@@ -7,10 +7,9 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import pyarrow.parquet as pq
 
 from lilac.data import schema
-from lilac.data.dataset import read_info, read_tasks
+from lilac.data.dataset import read_committed, read_info, read_tasks
 from lilac.data.recorder import DatasetError
 from lilac.data.utterances import KINDS, true_alpha
 
@@ -31,9 +30,7 @@ def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        from lilac.data.dataset import committed_episodes
-
-        rows = committed_episodes(root)
+        rows, tables = read_committed(root)
     notes = [str(w.message) for w in caught]
 
     expected_start = 0
@@ -55,7 +52,9 @@ def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
                 f"does not follow the previous episode (expected from {expected_start})"
             )
         expected_start = row["dataset_from_index"] + row["length"]
-        problems += _check_frames(root, row, len(state_names), len(tasks), info.get("fps", schema.FPS))
+        problems += _check_frames(
+            tables[row["episode_index"]], row, len(state_names), len(tasks), info.get("fps", schema.FPS)
+        )
         problems += _check_events(row)
     report["frames"] = int(sum(r.get("length", 0) for r in rows))
     if rows and info.get("total_episodes") != len(rows):
@@ -91,9 +90,8 @@ def _check_info(info: dict, state_names: tuple[str, ...]) -> list[str]:
     return out
 
 
-def _check_frames(root: Path, row: dict, state_dim: int, num_tasks: int, fps: float) -> list[str]:
+def _check_frames(table, row: dict, state_dim: int, num_tasks: int, fps: float) -> list[str]:
     where = f"episode {row['episode_index']}"
-    table = pq.read_table(root / schema.data_path(row["episode_index"]))
     missing = [c for c in schema.FRAME_COLUMNS if c not in table.column_names]
     if missing:
         return [f"{where}: frames lack column(s) {', '.join(missing)}"]
