@@ -13,6 +13,7 @@ import tyro
 
 from lilac.commands import data as data_commands
 from lilac.commands import language as language_commands
+from lilac.commands import study as study_commands
 from lilac.commands import train as train_commands
 from lilac.commands import world as world_commands
 
@@ -20,6 +21,7 @@ from lilac.commands import world as world_commands
 COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("train",): (train_commands.TrainArgs, train_commands.run_train),
     ("info",): (train_commands.InfoArgs, train_commands.run_info),
+    ("study",): (study_commands.StudyArgs, study_commands.run_study),
     ("world", "check"): (world_commands.CheckArgs, world_commands.check),
     ("world", "render"): (world_commands.RenderArgs, world_commands.render),
     ("data", "generate"): (data_commands.GenerateArgs, data_commands.run_generate),
@@ -29,6 +31,19 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("language", "match"): (language_commands.MatchArgs, language_commands.run_match),
     ("language", "eval"): (language_commands.EvalArgs, language_commands.run_eval),
 }
+
+
+# Flags that may be given without a value, per command, and the value they then take.
+FLAG_DEFAULTS: dict[tuple[str, ...], dict[str, str]] = {("study",): study_commands.FLAG_DEFAULTS}
+
+
+def _fill_flag_defaults(argv: list[str], defaults: dict[str, str]) -> list[str]:
+    out: list[str] = []
+    for i, arg in enumerate(argv):
+        out.append(arg)
+        if arg in defaults and (i + 1 == len(argv) or argv[i + 1].startswith("-")):
+            out.append(defaults[arg])
+    return out
 
 
 def _usage() -> str:
@@ -47,7 +62,8 @@ def main(argv: list[str] | None = None) -> int:
         print(_usage(), file=sys.stdout if asked_for_help else sys.stderr)
         return 0 if asked_for_help else 2
     args_type, run = COMMANDS[key]
-    args = tyro.cli(args_type, args=argv[len(key) :], prog=f"lilac {' '.join(key)}")
+    rest = _fill_flag_defaults(argv[len(key) :], FLAG_DEFAULTS.get(key, {}))
+    args = tyro.cli(args_type, args=rest, prog=f"lilac {' '.join(key)}")
     try:
         return int(run(args) or 0)
     except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:

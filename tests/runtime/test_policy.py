@@ -62,3 +62,31 @@ def test_corrupted_or_mismatched_runs_are_refused(tiny_run, encoder, tmp_path):
         Policy.load(tiny_run, encoder=encoder, state_names=state_names()[:-3])
     with pytest.raises(RunError, match="not a run directory"):
         Policy.load(tmp_path / "nowhere", encoder=encoder)
+
+
+def test_say_executes_dialogue_acts(policy):
+    assert not policy.say("a bit to the left").accepted  # nothing to correct yet
+    assert policy.say("open the drawer").act == "instruction"
+    assert not policy.say("undo that").accepted  # nothing to undo
+    pushed = policy.say("no, to the right")
+    assert pushed.act == "correction" and policy.current.meaning == "right"
+    reversed_ = policy.say("no, the other way")
+    assert reversed_.act == "reverse" and policy.current.meaning == "left" and len(policy.stack) == 1
+    other = next(e for e in policy.index.exemplars if e.kind == "directional" and e.meaning not in ("left", "right"))
+    policy.say(other.text)
+    assert [m.meaning for m in policy.stack] == ["left", other.meaning]
+    assert policy.say("undo that").accepted and [m.meaning for m in policy.stack] == ["left"]
+    assert policy.say("start over").accepted and policy.stack == []
+    assert policy.say("stop").act == "stop"
+    assert not policy.say("x" * 10_000).accepted and policy.instruction.meaning == "open-drawer"
+
+
+def test_without_retrieval_the_model_sees_the_words_said(tiny_run, encoder, sim):
+    sim.reset(3)
+    state = sim.state()
+    spaces = []
+    for retrieval in (True, False):
+        p = Policy.load(tiny_run, encoder=encoder, retrieval=retrieval)
+        p.set_instruction("could you bin that scrap of paper")  # a held-out paraphrase
+        spaces.append(p.bases(state))
+    assert not np.allclose(spaces[0], spaces[1])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -107,6 +108,14 @@ class Dataset:
     def episode_slice(self, episode: dict) -> slice:
         start = int(np.searchsorted(self.episode_index, episode["episode_index"]))
         return slice(start, start + episode["length"])
+
+    def fingerprint(self) -> str:
+        """A digest of the content (frames, actions, language), the same wherever the dataset lives."""
+        digest = hashlib.sha256()
+        for array in (self.states, self.actions, self.episode_index, self.task_index):
+            digest.update(np.ascontiguousarray(array).tobytes())
+        digest.update(json.dumps(self.tasks).encode())
+        return digest.hexdigest()[:16]
 
 
 def load(root: str | Path) -> Dataset:

@@ -38,6 +38,17 @@ def _task_of(row: dict) -> str:
     return origin.get("task", "unknown")
 
 
+def demo_paths(data: Dataset) -> dict[str, list[np.ndarray]]:
+    """Per task, the end-effector positions (T x 3) of every full-task demonstration."""
+    names = data.state_names
+    cols = [names.index(n) for n in ("ee_x", "ee_y", "ee_z")]
+    demos: dict[str, list[np.ndarray]] = {}
+    for row in data.episodes:
+        if row["source"] == "demo":
+            demos.setdefault(_task_of(row), []).append(data.states[data.episode_slice(row)][:, cols])
+    return demos
+
+
 def plot_paths(data: Dataset, out: Path) -> Path:
     """End-effector paths of every demo, one 3D panel per task, like the paper's training-data figure."""
     import matplotlib
@@ -45,12 +56,7 @@ def plot_paths(data: Dataset, out: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = data.state_names
-    cols = [names.index(n) for n in ("ee_x", "ee_y", "ee_z")]
-    demos: dict[str, list[np.ndarray]] = {}
-    for row in data.episodes:
-        if row["source"] == "demo":
-            demos.setdefault(_task_of(row), []).append(data.states[data.episode_slice(row)][:, cols])
+    demos = demo_paths(data)
     tasks = sorted(demos) or ["(no demos)"]
     fig = plt.figure(figsize=(4 * len(tasks), 4))
     for i, task in enumerate(tasks):

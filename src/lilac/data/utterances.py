@@ -159,6 +159,14 @@ PRIMITIVES: tuple[Primitive, ...] = (
 )
 
 
+def opposite(name: str) -> str | None:
+    """The primitive along the same axis with the other sign ("right" -> "left"); None if unknown."""
+    mine = next((p for p in PRIMITIVES if p.name == name), None)
+    if mine is None:
+        return None
+    return next(p.name for p in PRIMITIVES if p.axis == mine.axis and p.sign == -mine.sign)
+
+
 @dataclass(frozen=True)
 class Referent:
     """A referential correction: move towards an object (a point of it, ``offset`` above)."""
@@ -261,30 +269,65 @@ HELD_OUT: dict[str, tuple[tuple[str, str], ...]] = {
     ),
     "directional": (
         ("nudge it a touch to the right", "right"),
+        ("shift it rightwards", "right"),
+        ("over to the right side", "right"),
         ("slide over to your left", "left"),
+        ("shift it leftwards", "left"),
+        ("over to the left side", "left"),
         ("scoot forward", "forward"),
+        ("away from me a bit", "forward"),
+        ("a little further forward", "forward"),
         ("bring it back a little", "backward"),
+        ("closer to me", "backward"),
+        ("come back a bit", "backward"),
         ("a little higher please", "up"),
+        ("raise it a bit", "up"),
+        ("bring it up", "up"),
         ("drop down a bit", "down"),
+        ("lower it a touch", "down"),
+        ("bring it down", "down"),
         ("angle it upwards", "tilt up"),
+        ("point the fingers up a bit", "tilt up"),
+        ("pitch it up", "tilt up"),
         ("angle it downwards a tad", "tilt down"),
+        ("point the fingers down a bit", "tilt down"),
+        ("pitch it down", "tilt down"),
         ("lean it over to the left", "tilt left"),
+        ("roll it to the left a bit", "tilt left"),
+        ("bank it left", "tilt left"),
         ("lean it to the right side", "tilt right"),
+        ("roll it over to the right", "tilt right"),
+        ("bank it right", "tilt right"),
         ("spin it clockwise a bit", "twist clockwise"),
+        ("turn the wrist clockwise", "twist clockwise"),
+        ("give it a clockwise turn", "twist clockwise"),
         ("spin it anticlockwise", "twist counterclockwise"),
+        ("turn the wrist anticlockwise", "twist counterclockwise"),
+        ("give it a counterclockwise turn", "twist counterclockwise"),
     ),
     "referential": (
         ("head for the blue felt tip", "blue marker"),
+        ("reach for the blue pen", "blue marker"),
         ("aim for the red pen instead", "red marker"),
+        ("reach for the red felt tip", "red marker"),
         ("get closer to the drawer handle", "knob"),
+        ("aim for the drawer handle", "knob"),
         ("over the rubbish bin", "bin"),
+        ("head for the wastebasket", "bin"),
         ("move above the plant pot", "bowl"),
+        ("over to the succulent", "bowl"),
         ("head over to the metal pot", "tin"),
+        ("aim for the tin pot", "tin"),
         ("the yellow mug, not that", "yellow cup"),
+        ("reach for the yellow mug", "yellow cup"),
         ("go near the green mug", "green cup"),
+        ("aim for the green mug", "green cup"),
         ("go for the paper scrap", "paper"),
+        ("reach for the scrap of paper", "paper"),
         ("closer to the book", "book"),
+        ("head for the hardback", "book"),
         ("head to the bookcase gap", "bookshelf"),
+        ("aim for the gap in the bookcase", "bookshelf"),
     ),
 }
 

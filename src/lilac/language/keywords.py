@@ -12,13 +12,13 @@ from __future__ import annotations
 import re
 
 _GROUPS: dict[str, tuple[str, ...]] = {
-    "right": ("right",),
-    "left": ("left",),
+    "right": ("right", "rightward", "rightwards"),
+    "left": ("left", "leftward", "leftwards"),
     "up": ("up", "upward", "upwards", "higher", "raise", "lift", "above"),
     "down": ("down", "downward", "downwards", "lower", "drop"),
     "forward": ("forward", "forwards", "ahead", "away", "further", "farther"),
-    "back": ("back", "backward", "backwards", "toward me", "towards me"),
-    "tilt": ("tilt", "angle", "lean", "roll", "pitch"),
+    "back": ("back", "backward", "backwards", "toward me", "towards me", "to me", "nearer"),
+    "tilt": ("tilt", "angle", "lean", "roll", "pitch", "bank"),
     "twist": ("twist", "rotate", "turn", "spin"),
     "clockwise": ("clockwise",),
     "counterclockwise": ("counterclockwise", "anticlockwise", "counter clockwise"),
@@ -34,7 +34,7 @@ _GROUPS: dict[str, tuple[str, ...]] = {
     "tin": ("tin", "holder", "metal pot", "can"),
     "cup": ("cup", "mug"),
     "paper": ("paper", "scrap"),
-    "book": ("book",),
+    "book": ("book", "hardback", "paperback", "novel"),
     "bookshelf": ("bookshelf", "bookcase", "shelf slot", "empty slot", "gap"),
 }
 OPPOSITES = {("right", "left"), ("up", "down"), ("forward", "back"), ("clockwise", "counterclockwise")}

@@ -4,7 +4,7 @@
     gamma, beta = FiLM(EncodeLanguage(l))          l: the retrieved exemplar's frozen embedding
     h_gated  = alpha * h_state + (1 - alpha) * bias   (LILA: h_gated = h_state)
     h_fused  = gamma * h_gated + beta
-    B        = GramSchmidt(Projection(h_fused))    k x d, orthonormal columns
+    B        = GramSchmidt(Projection(h_fused))    d x k, orthonormal columns
     a        = B z
 
 Training is a conditional autoencoder: ``Compress(h_fused, a) -> z`` (used only in training) and

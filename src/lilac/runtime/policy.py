@@ -9,6 +9,10 @@ control tick runs only the state path (BatchNorm, the state MLP, the projection,
     policy.push("a bit to the left")                # the stack of section 4.1
     action = policy.act(state, z)                   # 7-vector for DeskSim.step (gripper: 0)
     policy.pop()
+    policy.say("no, the other way")                 # any utterance: its dialogue act is executed
+
+``retrieval=False`` is the study's ablation: the model sees the embedding of the words actually
+said instead of the nearest exemplar's (acceptance and alpha still come from the match).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from lilac.data.utterances import opposite
 from lilac.language.retrieval import ExemplarIndex, Match
 from lilac.models.layers import gram_schmidt
 from lilac.training.run import RunError, load
@@ -26,8 +31,9 @@ UNIT_SPEED = 0.02  # per tick, for runs trained on unit-length actions (the orig
 
 
 class Policy:
-    def __init__(self, config: dict, model, index: ExemplarIndex, run: Path):
+    def __init__(self, config: dict, model, index: ExemplarIndex, run: Path, retrieval: bool = True):
         self.config, self.model, self.index, self.run = config, model, index, run
+        self.retrieval = retrieval
         self.kind = config["model"]["kind"]
         norm = config["action_normalisation"]
         self._mode = norm["mode"]
@@ -39,7 +45,9 @@ class Policy:
         self._cache: tuple | None = None
 
     @classmethod
-    def load(cls, run: str | Path, encoder=None, state_names: tuple[str, ...] | None = None) -> Policy:
+    def load(
+        cls, run: str | Path, encoder=None, state_names: tuple[str, ...] | None = None, retrieval: bool = True
+    ) -> Policy:
         """Load a run; ``state_names`` defaults to this world's, and must match the run's."""
         if state_names is None:
             from lilac.world.sim import state_names as world_state_names
@@ -55,7 +63,7 @@ class Policy:
             encoder = CachedEncoder(SentenceEncoder())
         if encoder.name != config["encoder"]:
             raise RunError(f"{run}: trained with encoder {config['encoder']}, not {encoder.name}")
-        return cls(config, model, ExemplarIndex(exemplars, embeddings, encoder), Path(run))
+        return cls(config, model, ExemplarIndex(exemplars, embeddings, encoder), Path(run), retrieval)
 
     # --- language: the stack -----------------------------------------------------------------
     @property
@@ -64,14 +72,18 @@ class Policy:
         return self.stack[-1] if self.stack else self.instruction
 
     def set_instruction(self, text: str) -> Match:
-        match = self.index.match(text)
+        return self._instruct(self.index.match(text))
+
+    def push(self, text: str) -> Match:
+        return self._push(self.index.match(text))
+
+    def _instruct(self, match: Match) -> Match:
         if match.accepted and match.exemplar:
             self.instruction, self.stack = match, []
             self._cache = None
         return match
 
-    def push(self, text: str) -> Match:
-        match = self.index.match(text)
+    def _push(self, match: Match) -> Match:
         if match.accepted and match.exemplar:
             self.stack.append(match)
             self._cache = None
@@ -82,23 +94,94 @@ class Policy:
         self._cache = None
         return popped
 
-    def _language(self):
-        """(gamma, beta, alpha) of the current utterance, computed once per utterance."""
+    def reverse(self) -> Match | None:
+        """Replace the latest directional correction by its opposite; None if there is none."""
+        if not self.stack or self.stack[-1].kind != "directional":
+            return None
+        wanted = opposite(self.stack[-1].meaning or "")
+        exemplar = next((e for e in self.index.exemplars if e.kind == "directional" and e.meaning == wanted), None)
+        if exemplar is None:
+            return None
+        top = self.stack[-1]
+        self.stack[-1] = Match(
+            top.text, "reverse", exemplar.text, 1.0, True, exemplar.alpha, exemplar.kind, exemplar.meaning
+        )
+        self._cache = None
+        return self.stack[-1]
+
+    def restart(self) -> None:
+        """Pop every correction: back to the instruction's control space."""
+        self.stack = []
+        self._cache = None
+
+    def say(self, text: object) -> Match:
+        """Execute whatever an utterance means: a new instruction, a correction, or a control act.
+
+        The returned match says what happened; ``accepted`` is False (and nothing changed) when the
+        words were not understood or the act had nothing to act on (undo with an empty stack, a
+        correction before any instruction). ``stop`` is accepted and left to the caller to enforce.
+        """
+        match = self.index.match(text)
+        if not match.accepted:
+            return match
+        if match.act == "instruction":
+            return self._instruct(match)
+        if match.act == "correction":
+            if self.instruction is None:
+                match.accepted, match.reason = False, "give an instruction before correcting it"
+                return match
+            return self._push(match)
+        done = {
+            "undo": lambda: self.pop() is not None,
+            "reverse": lambda: self.reverse() is not None,
+            "restart": lambda: self.restart() is None,
+            "stop": lambda: True,
+        }[match.act]()
+        if not done:
+            match.accepted, match.reason = False, f"nothing to {match.act}"
+        return match
+
+    @property
+    def action_scale(self) -> np.ndarray:
+        """Per-dimension scale from normalised model units to a DeskSim action (6,)."""
+        return self._scale
+
+    @property
+    def z_scale(self) -> np.ndarray:
+        """Latent value of a full stick deflection, per axis."""
+        return self._z_scale
+
+    def _language(self, utterance: Match | None = None):
+        """(gamma, beta, alpha) of an utterance (default: the current one), cached for the current one."""
+        if utterance is not None and utterance is not self.current:
+            return self._film(utterance)[1:]
         current = self.current
         if current is None:
             raise RunError("no instruction yet: call set_instruction() first")
         if self._cache is None or self._cache[0] is not current:
-            with torch.inference_mode():
-                gamma, beta = self.model.film(self._embedding[current.exemplar].unsqueeze(0))
-            self._cache = (current, gamma, beta, torch.tensor([current.alpha], dtype=torch.float32))
+            self._cache = self._film(current)
         return self._cache[1:]
 
+    def _film(self, utterance: Match) -> tuple:
+        with torch.inference_mode():
+            gamma, beta = self.model.film(self._language_embedding(utterance).unsqueeze(0))
+        return utterance, gamma, beta, torch.tensor([utterance.alpha], dtype=torch.float32)
+
+    def _language_embedding(self, match: Match) -> torch.Tensor:
+        if self.retrieval or match.act == "reverse":
+            return self._embedding[match.exemplar]
+        return torch.from_numpy(np.asarray(self.index.encoder.encode_one(match.text), dtype=np.float32))
+
     # --- the tick -----------------------------------------------------------------------------
-    def bases(self, state) -> np.ndarray:
-        """The current control space: k x d, orthonormal in normalised action units."""
+    def bases(self, state, utterance: Match | None = None) -> np.ndarray:
+        """The control space of ``utterance`` (default: the current one) at ``state``.
+
+        d x k (action dims x stick axes), orthonormal columns in normalised action units;
+        ``action_scale`` maps them to the robot.
+        """
         if self.kind == "imitation":
             raise RunError("an imitation run has no control space")
-        gamma, beta, alpha = self._language()
+        gamma, beta, alpha = self._language(utterance)
         with torch.inference_mode():
             h = self.model.fuse(torch.as_tensor(np.asarray(state, np.float32)).unsqueeze(0), alpha, gamma, beta)
             return gram_schmidt(self.model.projection(h).reshape(1, -1, self._z_scale.size))[0].numpy()
@@ -119,9 +202,9 @@ class Policy:
         if history.ndim != 2 or len(history) == 0:
             raise ValueError("imitation needs a (T, state_dim) history of recent states")
         history = np.concatenate([np.repeat(history[:1], max(0, t - len(history)), 0), history])[-t:]
-        _, _, _ = self._language()
+        self._language()  # checks that an instruction is set
         with torch.inference_mode():
-            language = self._embedding[self.current.exemplar].unsqueeze(0)
+            language = self._language_embedding(self.current).unsqueeze(0)
             h = torch.from_numpy(history).unsqueeze(0)
             action, logits = self.model(h, torch.ones(1, t, dtype=torch.bool), language)
         out = action[0].numpy()

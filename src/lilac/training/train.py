@@ -170,6 +170,7 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
         "train_samples": int(len(train_idx)),
         "val_samples": int(len(val_idx)),
         "val_episodes": sorted(val_eps),
+        "dataset": {"path": str(Path(data_dir).resolve()), "fingerprint": data.fingerprint()},
     }
     run_dir.save(
         out,

@@ -41,6 +41,7 @@ class Expert:
         self.pace = float(self.rng.uniform(lo, hi))
         self._noise = np.zeros(3)
         self.phase = "start"
+        self.remaining = (0.0, 0.0)  # metres and radians to the goal of the last servo call
 
     # --- the public call -------------------------------------------------------------------
     def act(self, sim: DeskSim) -> np.ndarray:
@@ -70,6 +71,7 @@ class Expert:
         drot = rotvec_between(tcp_rot, rot)
         turn = self.config.turn_speed * self.pace * slow
         angle = float(np.linalg.norm(drot))
+        self.remaining = (dist, angle)
         if angle > turn:
             drot *= turn / angle
         return np.concatenate([dpos, drot])

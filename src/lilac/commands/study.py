@@ -1,0 +1,41 @@
+"""``lilac study``: the simulated user study (Imitation vs LILA vs LILAC, plus ablations)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated
+
+import tyro
+
+from lilac.study.protocol import StudyConfig
+
+# A flag given without a value takes this one: `--ray` alone starts a local Ray cluster.
+FLAG_DEFAULTS = {"--ray": "local"}
+
+
+@dataclass
+class StudyArgs:
+    """Run the simulated user study on held-out scenes and write results, a table and figures."""
+
+    data: Path = Path("out/data")
+    """Training dataset (all conditions are trained on it)."""
+    out: Path = Path("out/study")
+    """Output directory."""
+    runs: Path | None = None
+    """Directory holding imitation/, lila/ and lilac/ runs; without it the study trains them into OUT/runs."""
+    config: Annotated[StudyConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=StudyConfig)
+    ray: str | None = None
+    """Run the episodes on Ray: `--ray` alone starts a local cluster, `--ray ADDRESS` joins one (needs lilac[ray])."""
+    json: bool = False
+    """Print results.json instead of the markdown table."""
+
+
+def run_study(args: StudyArgs) -> int:
+    from lilac.study.report import markdown
+    from lilac.study.study import run_study as study
+
+    result = study(args.data, args.out, args.config, runs=args.runs, ray_address=args.ray, progress=not args.json)
+    print(json.dumps(result) if args.json else markdown(result) + f"\nwrote {args.out}")
+    return 0

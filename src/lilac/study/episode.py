@@ -1,0 +1,113 @@
+"""One study episode: a condition's policy and a simulated operator on one held-out scene.
+
+Success is judged from simulator state by the world's ``SubtaskTracker``, never by the operator
+or the expert it consults. The episode ends when the task is complete or the time limit is up.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lilac.data.utterances import HELD_OUT, INSTRUCTIONS
+from lilac.study.operator import OperatorConfig, SimulatedOperator
+from lilac.world.sim import DeskSim
+from lilac.world.tasks import SubtaskTracker
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A way of working with the robot: which trained model, and whether the operator may correct."""
+
+    name: str
+    model: str  # key of the run to load (imitation | lila | lilac | an ablation's run)
+    corrections: bool = False
+    retrieval: bool = True  # False: the model sees the raw embedding of the words said
+    preset: str | None = None  # operator preset for this condition (None: the study's)
+
+
+@dataclass
+class EpisodeRecord:
+    condition: str
+    task: str
+    scene_seed: int
+    subtasks: dict[str, bool]
+    steps: int
+    seconds_to_complete: float | None
+    instruction: str
+    utterances: list[tuple[int, str]] = field(default_factory=list)  # (tick, words); "<pop>" is the button
+    corrections: int = 0
+    misunderstood: int = 0
+    correction_ticks: int = 0  # ticks spent with a correction on the stack
+    safety_clips: int = 0
+    unsafe_actions: int = 0
+    ee_path: list[list[float]] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def instruction_phrasings(task: str, seed: int) -> list[str]:
+    """What the operator says to start, in order of trying: held-out paraphrases, then a training one."""
+    held_out = [text for text, meaning in HELD_OUT["instruction"] if meaning == task]
+    order = np.random.default_rng(seed).permutation(len(held_out))
+    return [held_out[i] for i in order] + [INSTRUCTIONS[task][0]]
+
+
+def instruct(policy, task: str, seed: int) -> str:
+    """Say the task until it is understood as this task; returns the words that worked."""
+    for words in instruction_phrasings(task, seed):
+        match = policy.say(words)
+        if match.accepted and match.act == "instruction" and match.meaning == task:
+            return words
+    raise RuntimeError(f"{task}: no phrasing of the instruction was understood as this task")
+
+
+def run_episode(
+    sim: DeskSim,
+    policy,
+    condition: Condition,
+    task: str,
+    seed: int,
+    operator: OperatorConfig,
+    max_seconds: float,
+    on_tick=None,
+) -> EpisodeRecord:
+    sim.reset(seed)
+    policy.instruction, policy.stack = None, []
+    words = instruct(policy, task, seed)
+    person = SimulatedOperator(task, seed, operator, speaks=condition.corrections)
+    tracker = SubtaskTracker(task)
+    record = EpisodeRecord(condition.name, task, seed, tracker.update(sim), 0, None, words)
+    history: deque[np.ndarray] = deque(maxlen=policy.config["model"].get("history") or 1)
+    max_steps = int(round(max_seconds * sim.config.controller.control_hz))
+    for tick in range(max_steps):
+        state = sim.state()
+        record.ee_path.append([round(float(v), 4) for v in sim.tcp_pose()[0]])
+        if policy.kind == "imitation":
+            history.append(state)
+            action = policy.act(np.stack(history))
+        else:
+            decision = person.decide(sim, policy)
+            record.utterances += [(tick, said) for said in decision.said]
+            action = policy.act(state, decision.z)
+            action[6] = decision.gripper
+        record.correction_ticks += bool(policy.stack)
+        try:
+            info = sim.step(action)
+        except ValueError:
+            record.unsafe_actions += 1
+            continue
+        record.safety_clips += bool(info["safety"]["clipped"])
+        record.steps = tick + 1
+        record.subtasks = tracker.update(sim)
+        if on_tick:
+            on_tick(sim)
+        if record.subtasks["complete"]:
+            record.seconds_to_complete = round(record.steps / sim.config.controller.control_hz, 2)
+            break
+    record.ee_path.append([round(float(v), 4) for v in sim.tcp_pose()[0]])
+    record.corrections, record.misunderstood = person.spoken, person.misunderstood
+    return record

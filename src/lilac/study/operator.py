@@ -1,0 +1,258 @@
+"""The simulated operator: a person who knows the task, holds a 2-axis stick and may speak.
+
+It knows what it wants: from the current simulator state, the task's scripted expert says which
+end-effector motion and gripper command come next (a*). It does not see inside the model; like a
+person watching the arrows the app draws, it sees what each stick direction does (the bases B)
+and steers with z = B^T a*, scaled into the stick's unit disc. Its hand is imperfect in
+configurable ways: reaction lag, Gaussian noise, a deadband, occasional overshoot, and a delay
+before it presses the gripper button.
+
+When it may speak (LILAC), it watches how well the current space serves it, the fit
+cos(a*, B B^T a*). When the fit stays low, or the hand stops making progress, it picks the
+correction that best explains what the space is missing (``corrections.choose``) and says a
+held-out paraphrase of it; when the instruction's own space serves again it pops. If the
+correction was understood as the opposite direction it says "no, the other way"; if it was
+understood as something else it says "undo that". A budget caps what it says per episode.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from lilac.study.corrections import Candidate, choose
+from lilac.world.experts import ExpertConfig, make_expert
+from lilac.world.sim import DeskSim
+
+UNDO, REVERSE = "undo that", "no, the other way"
+POP = "<pop>"  # the pop button, logged among the utterances
+
+
+@dataclass(frozen=True)
+class OperatorConfig:
+    # --- the hand on the stick
+    lag_ticks: int = 1
+    """Reaction lag: z follows what was wanted this many ticks ago (0.1 s per tick)."""
+    noise: float = 0.15
+    """Signal-dependent noise: std of the stick error per unit of deflection (none when let go)."""
+    deadband: float = 0.05
+    """Stick deflections shorter than this read as zero, like a real stick's centre."""
+    overshoot_probability: float = 0.03
+    """Chance per tick of starting an overshoot: pushing too far for a few ticks."""
+    overshoot_gain: float = 1.6
+    """How much too far an overshoot pushes."""
+    overshoot_ticks: int = 3
+    """How long an overshoot lasts."""
+    gripper_delay_ticks: int = 2
+    """Ticks the expert must keep calling for the gripper before the button is pressed."""
+    grasp_tolerance: float = 0.01
+    """How close (metres) to the grasp pose the operator is content to close the hand."""
+    # --- speaking (LILAC only)
+    fit_threshold: float = 0.75
+    """The current space "cannot do it" when cos(a*, B B^T a*) is below this..."""
+    patience_ticks: int = 5
+    """...for this many ticks in a row; also the ticks a base space must serve before a pop."""
+    pop_margin: float = 0.1
+    """The instruction's space must fit at least fit_threshold + this before the operator pops."""
+    stall_ticks: int = 20
+    """No progress: the hand moved less than ``stall_distance`` over this many ticks..."""
+    stall_distance: float = 0.01
+    """...while the expert wanted it to move (metres)."""
+    min_motion: float = 0.15
+    """a* shorter than this (normalised units) is "hold still": nothing to judge a fit by."""
+    speak_ticks: int = 8
+    """Ticks from deciding to correct to the words arriving (typing or saying them); the robot runs on."""
+    cooldown_ticks: int = 15
+    """After a correction or pop, ticks before the next decision, so the new space gets a try."""
+    max_corrections: int = 8
+    """Budget: utterances (corrections, undo, the other way) per episode."""
+
+
+PRESETS: dict[str, OperatorConfig] = {
+    "perfect": OperatorConfig(
+        lag_ticks=0, noise=0.0, deadband=0.0, overshoot_probability=0.0, gripper_delay_ticks=0, speak_ticks=0
+    ),
+    "default": OperatorConfig(),
+    "sloppy": OperatorConfig(
+        lag_ticks=3,
+        noise=0.35,
+        deadband=0.12,
+        overshoot_probability=0.1,
+        overshoot_gain=2.0,
+        gripper_delay_ticks=5,
+        grasp_tolerance=0.014,
+        fit_threshold=0.65,
+        patience_ticks=8,
+        speak_ticks=15,
+        max_corrections=6,
+    ),
+}
+
+
+def preset(name: str) -> OperatorConfig:
+    if name not in PRESETS:
+        raise ValueError(f"unknown operator preset {name!r}; expected one of {', '.join(PRESETS)}")
+    return PRESETS[name]
+
+
+@dataclass
+class Decision:
+    """What the operator does this tick: the stick, the gripper button and anything it says."""
+
+    z: np.ndarray
+    gripper: int
+    said: list[str]
+
+
+def fit(want: np.ndarray, bases: np.ndarray) -> float:
+    """cos(a, B B^T a): 1 when the space can produce ``want`` exactly, 0 when orthogonal to it."""
+    projected = bases @ (bases.T @ want)
+    return float(projected @ want / max(np.linalg.norm(projected) * np.linalg.norm(want), 1e-9))
+
+
+class SimulatedOperator:
+    def __init__(self, task: str, seed: int, config: OperatorConfig, speaks: bool):
+        self.config, self.speaks = config, speaks
+        self.rng = np.random.default_rng(seed)
+        # The operator's idea of the motion: the expert without its demonstration noise, content
+        # with a grasp pose a person would accept.
+        expert_config = ExpertConfig(
+            noise=0.0,
+            speed_range=(1.0, 1.0),
+            position_tolerance=config.grasp_tolerance,
+            angle_tolerance=max(ExpertConfig().angle_tolerance, 10 * config.grasp_tolerance),
+        )
+        self.expert = make_expert(task, seed=seed, config=expert_config)
+        self._wanted: deque[np.ndarray] = deque(maxlen=config.lag_ticks + 1)
+        self._button = (0, 0)  # (gripper command the expert keeps calling for, for how many ticks)
+        self._overshoot = 0
+        self._low_fit = self._base_ok = self._cooldown = 0
+        self._pending: tuple[int, Candidate] | None = None  # (tick the words arrive, what they mean)
+        self._intent: Candidate | None = None  # the correction on the stack, as the operator meant it
+        self._attempts: dict[str, int] = {}  # misunderstandings so far, per meaning
+        self._path: deque[np.ndarray] = deque(maxlen=config.stall_ticks)
+        self.want, self.fit = np.zeros(6), 1.0  # the last tick's a* (normalised) and its fit
+        self.tick = 0
+        self.spoken = 0
+        self.misunderstood = 0
+
+    # --- the hand --------------------------------------------------------------------------
+    def stick(self, want: np.ndarray, bases: np.ndarray, z_scale: np.ndarray) -> np.ndarray:
+        """z for the motion ``want`` (normalised action units) through ``bases``, as a hand gives it."""
+        c = self.config
+        self._wanted.append((bases.T @ want) / z_scale)
+        z = self._wanted[0].copy()  # the oldest in the window: what was wanted lag ticks ago
+        if self._overshoot == 0 and self.rng.random() < c.overshoot_probability:
+            self._overshoot = c.overshoot_ticks
+        if self._overshoot:
+            z *= c.overshoot_gain
+            self._overshoot -= 1
+        if c.noise:
+            z = z + self.rng.normal(0.0, c.noise * float(np.linalg.norm(z)), z.shape)
+        norm = float(np.linalg.norm(z))
+        if norm > 1.0:
+            z /= norm
+        if norm < c.deadband:
+            z[:] = 0.0
+        return z.astype(np.float32)
+
+    def _gently(self, delta: np.ndarray) -> np.ndarray:
+        """Near a goal a person who reacts ``lag`` ticks late moves gently, or it would overshoot.
+
+        The expert asks for a full step, or for exactly what is left; the operator asks for at most
+        what is left divided by (lag + 1), so with a late hand it arrives without a limit cycle.
+        """
+        lead = self.config.lag_ticks + 1
+        delta = delta.copy()
+        for part, left in zip((slice(0, 3), slice(3, 6)), self.expert.remaining, strict=True):
+            size = float(np.linalg.norm(delta[part]))
+            if size > 1e-9:
+                delta[part] *= min(size, left / lead) / size
+        return delta
+
+    def button(self, gripper: int) -> int:
+        """Press the gripper button once the expert has called for it ``gripper_delay_ticks`` in a row.
+
+        A press is the end of a decision that took time: if the call changed meanwhile (the
+        fingers found the object, the hand moved on), the old decision is dropped, not executed.
+        """
+        command, ticks = self._button
+        self._button = (gripper, ticks + 1 if gripper == command else 1)
+        return gripper if gripper and self._button[1] > self.config.gripper_delay_ticks else 0
+
+    # --- one tick --------------------------------------------------------------------------
+    def decide(self, sim: DeskSim, policy) -> Decision:
+        """The operator's response to the current state, given the policy it is steering."""
+        self.tick += 1
+        action = self.expert.act(sim)
+        want = self._gently(action[:6]) / policy.action_scale
+        state = sim.state()
+        bases = policy.bases(state)
+        self.want, self.fit = want, fit(want, bases)
+        said = self._speak(sim, policy, state, want, bases) if self.speaks else []
+        if said:
+            bases = policy.bases(state)  # the words changed the space; the hand follows at once
+        return Decision(self.stick(want, bases, policy.z_scale), self.button(int(action[6])), said)
+
+    # --- speaking (LILAC) ------------------------------------------------------------------
+    def _speak(self, sim: DeskSim, policy, state, want: np.ndarray, bases: np.ndarray) -> list[str]:
+        c = self.config
+        self._path.append(sim.tcp_pose()[0])
+        if self._pending and self.tick >= self._pending[0]:
+            intent, self._pending = self._pending[1], None
+            return self._say(policy, intent)
+        if self._pending or self._cooldown > 0:
+            self._cooldown -= 1
+            return []
+        moving = float(np.linalg.norm(want)) >= c.min_motion
+        if not moving:
+            self._low_fit = self._base_ok = 0
+            return []
+        self._low_fit = self._low_fit + 1 if self.fit < c.fit_threshold else 0
+        if policy.stack:
+            base_fit = fit(want, policy.bases(state, policy.instruction))
+            self._base_ok = self._base_ok + 1 if base_fit >= c.fit_threshold + c.pop_margin else 0
+            if self._base_ok >= c.patience_ticks:
+                return self._pop(policy)
+        stalled = len(self._path) == self._path.maxlen and (
+            float(np.linalg.norm(self._path[-1] - self._path[0])) < c.stall_distance
+        )
+        if (self._low_fit >= c.patience_ticks or stalled) and self.spoken < c.max_corrections:
+            residual = want if stalled else want - bases @ (bases.T @ want)
+            candidate = choose(sim, residual, want, policy.action_scale)
+            self._low_fit = 0
+            self._path.clear()
+            if candidate is not None and candidate != self._intent:
+                self._pending = (self.tick + c.speak_ticks, candidate)
+        return []
+
+    def _pop(self, policy) -> list[str]:
+        """The pop button: back to the instruction's space (the operator keeps one correction at a time)."""
+        policy.restart()
+        self._intent, self._base_ok, self._low_fit = None, 0, 0
+        self._cooldown = self.config.cooldown_ticks
+        return [POP]
+
+    def _say(self, policy, intent: Candidate) -> list[str]:
+        """Say the correction (replacing any on the stack) and, if it was taken wrongly, follow up."""
+        said = self._pop(policy) if policy.stack else []
+        self.spoken += 1
+        attempt = self._attempts.get(intent.meaning, 0)
+        words = intent.phrasings[attempt % len(intent.phrasings)]
+        match = policy.say(words)
+        said.append(words)
+        if match.accepted and match.meaning == intent.meaning:
+            self._intent = intent
+            return said
+        self.misunderstood += 1
+        self._attempts[intent.meaning] = attempt + 1  # next time, other words
+        if not match.accepted or self.spoken >= self.config.max_corrections:
+            return said
+        self.spoken += 1
+        if intent.opposite is not None and match.meaning == intent.opposite and policy.say(REVERSE).accepted:
+            self._intent = intent
+            return said + [REVERSE]
+        policy.say(UNDO)
+        return said + [UNDO]

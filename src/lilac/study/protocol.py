@@ -1,0 +1,95 @@
+"""The study's protocol: its configuration, its conditions, and its held-out scenes.
+
+Within-subjects, as the paper: every condition sees the same scenes, drawn from a seed stream
+the data generator never uses and checked against every scene seed in the training data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from lilac.study.episode import Condition
+from lilac.study.operator import PRESETS
+from lilac.world.tasks import TASKS
+
+MAIN_CONDITIONS = ("imitation", "lila", "lilac")
+ABLATIONS = ("no-retrieval", "no-gating", "demos", "presets")
+STUDY_STREAM = 0x57D1  # mixed into every study seed, so study scenes never follow the data's stream
+Ablation = Literal["no-retrieval", "no-gating", "demos", "presets"]
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    episodes: int = 20
+    """Episodes per task and condition (the same scenes for every condition)."""
+    tasks: tuple[str, ...] = TASKS
+    """Tasks to run."""
+    conditions: tuple[Literal["imitation", "lila", "lilac"], ...] = MAIN_CONDITIONS
+    """The paper's three conditions (or a subset)."""
+    ablations: tuple[Ablation, ...] = ()
+    """Extra LILAC variants: no-retrieval (raw embedding), no-gating (the ungated model, with corrections),
+    demos (retrained on demos_per_task demos per task), presets (the other operator presets)."""
+    demos_per_task: tuple[int, ...] = (5, 10, 20)
+    """Demo counts of the demos ablation (each one a generated dataset and a LILAC run)."""
+    preset: Literal["perfect", "default", "sloppy"] = "default"
+    """Operator preset of the study: perfect, default or sloppy."""
+    max_seconds: float = 60.0
+    """Time limit per episode, robot time."""
+    seed: int = 0
+    """Master seed of the held-out scenes (and of the operators, through them)."""
+    train_epochs: int = 50
+    """Epochs when the study trains its own models."""
+    workers: int = 0
+    """Local worker processes (0: one per core)."""
+    videos: int = 3
+    """Rollout videos of open-drawer to render (one per main condition, up to this many)."""
+
+
+def conditions(config: StudyConfig) -> list[Condition]:
+    """The conditions the study runs, main ones first."""
+    unknown = [t for t in config.tasks if t not in TASKS]
+    if unknown:
+        raise ValueError(f"unknown task {unknown[0]!r}; expected one of {', '.join(TASKS)}")
+    if config.preset not in PRESETS:
+        raise ValueError(f"unknown operator preset {config.preset!r}; expected one of {', '.join(PRESETS)}")
+    main = {
+        "imitation": Condition("imitation", "imitation"),
+        "lila": Condition("lila", "lila"),
+        "lilac": Condition("lilac", "lilac", corrections=True),
+    }
+    out = [main[name] for name in config.conditions]
+    for ablation in config.ablations:
+        if ablation == "no-retrieval":
+            out.append(Condition("lilac-no-retrieval", "lilac", corrections=True, retrieval=False))
+        elif ablation == "no-gating":
+            out.append(Condition("lilac-no-gating", "lila", corrections=True))
+        elif ablation == "demos":
+            out += [Condition(f"lilac-{k}demos", f"lilac-{k}demos", corrections=True) for k in config.demos_per_task]
+        elif ablation == "presets":
+            out += [
+                Condition(f"lilac-{name}", "lilac", corrections=True, preset=name)
+                for name in PRESETS
+                if name != config.preset
+            ]
+        else:
+            raise ValueError(f"unknown ablation {ablation!r}; expected one of {', '.join(ABLATIONS)}")
+    return out
+
+
+def study_seeds(config: StudyConfig, used: set[int]) -> dict[str, list[int]]:
+    """Per task, ``episodes`` scene seeds from the study's own stream, none of them in ``used``."""
+    out: dict[str, list[int]] = {}
+    for task in config.tasks:
+        seeds: list[int] = []
+        draw = 0
+        while len(seeds) < config.episodes:
+            entropy = [config.seed, STUDY_STREAM, TASKS.index(task), draw]
+            seed = int(np.random.SeedSequence(entropy).generate_state(1)[0])
+            draw += 1
+            if seed not in used and seed not in seeds:
+                seeds.append(seed)
+        out[task] = seeds
+    return out

@@ -1,0 +1,164 @@
+"""The simulated user study, end to end: models, held-out scenes, episodes, statistics, figures.
+
+    results = run_study("out/data", "out/study", StudyConfig())
+
+Writes into ``out``: ``study_config.json`` (before anything runs), ``episodes.jsonl`` (one record
+per episode), ``results.json`` and ``results.md``, ``success.png``, ``paths-open-drawer.png`` and
+``videos/``. Missing models are trained first into ``out/runs`` (or taken from ``runs``); the
+demos ablation generates its own smaller or larger datasets into ``out/ablation-data``.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from dataclasses import asdict, replace
+from pathlib import Path
+
+from lilac.data.dataset import load
+from lilac.data.recorder import atomic_write_bytes
+from lilac.study import figures, report
+from lilac.study.protocol import StudyConfig, conditions, study_seeds
+from lilac.study.runner import Job, WorkerSpec, execute, run_job
+from lilac.training.run import RunError, read_config
+from lilac.training.train import TrainConfig
+
+TRAJECTORY_TASK = "open-drawer"  # the paper's trajectory figure
+
+
+def _ensure_run(data_dir: Path, run: Path, train: TrainConfig, progress: bool) -> Path:
+    """Reuse ``run`` if it was trained with this config on this data, else train it."""
+    from lilac.training.train import train as train_model
+
+    fingerprint = load(data_dir).fingerprint()
+    try:
+        config = read_config(run)
+        if config["train"] == asdict(train) and config["summary"].get("dataset", {}).get("fingerprint") == fingerprint:
+            return run
+    except RunError:
+        pass
+    train_model(data_dir, run, train, progress=progress)
+    return run
+
+
+def _ablation_data(data_dir: Path, out: Path, demos: int) -> Path:
+    """The training dataset regenerated with ``demos`` demos per task, everything else equal."""
+    from lilac.data.generate import GenerateConfig, generate
+
+    target = out / "ablation-data" / f"demos-{demos}"
+    if (target / "meta" / "info.json").exists():
+        return target
+    base = json.loads((data_dir / "meta" / "generate_config.json").read_text())
+    base["correction_seconds"] = tuple(base["correction_seconds"])
+    generate(target, replace(GenerateConfig(**base), demos_per_task=demos))
+    return target
+
+
+def prepare_runs(data_dir: Path, out: Path, config: StudyConfig, runs: Path | None, progress: bool) -> dict[str, str]:
+    """model key -> run directory, for every model the conditions need."""
+    needed = {c.model for c in conditions(config)}
+    found: dict[str, str] = {}
+    for model in sorted(needed):
+        if model in ("imitation", "lila", "lilac"):
+            if runs is not None:
+                if not (runs / model / "config.json").exists():
+                    raise FileNotFoundError(f"{runs / model}: no {model} run (train one with `lilac train`)")
+                found[model] = str((runs / model).resolve())
+            else:
+                train = TrainConfig(model=model, epochs=config.train_epochs)
+                found[model] = str(_ensure_run(data_dir, out / "runs" / model, train, progress).resolve())
+        else:  # lilac-<k>demos
+            demos = int(model.removeprefix("lilac-").removesuffix("demos"))
+            ablation = _ablation_data(data_dir, out, demos)
+            train = TrainConfig(model="lilac", epochs=config.train_epochs)
+            found[model] = str(_ensure_run(ablation, out / "runs" / model, train, progress).resolve())
+    _check_same_data(data_dir, {m: p for m, p in found.items() if m in ("imitation", "lila", "lilac")})
+    return found
+
+
+def _check_same_data(data_dir: Path, runs: dict[str, str]) -> None:
+    """The paper's rule: the three conditions are trained on exactly the data the study names."""
+    fingerprint = load(data_dir).fingerprint()
+    for model, run in runs.items():
+        theirs = read_config(run)["summary"].get("dataset", {}).get("fingerprint")
+        if theirs is None:
+            warnings.warn(f"{run}: the run does not record its dataset; cannot check it used {data_dir}", stacklevel=2)
+        elif theirs != fingerprint:
+            raise ValueError(f"{run}: the {model} run was trained on other data than {data_dir}")
+
+
+def run_study(
+    data_dir: str | Path,
+    out: str | Path,
+    config: StudyConfig,
+    runs: str | Path | None = None,
+    ray_address: str | None = None,
+    progress: bool = True,
+) -> dict:
+    from tqdm import tqdm
+
+    data_dir, out = Path(data_dir), Path(out)
+    if not (data_dir / "meta" / "info.json").exists():
+        raise FileNotFoundError(f"{data_dir}: no dataset (make one with `lilac data generate`)")
+    if config.episodes < 1:
+        raise ValueError("--episodes must be at least 1")
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out / "study_config.json", json.dumps(asdict(config), indent=2).encode())
+    data = load(data_dir)
+    run_dirs = prepare_runs(data_dir, out, config, Path(runs) if runs else None, progress)
+    spec = WorkerSpec(tuple(sorted(run_dirs.items())), config.preset, config.max_seconds)
+    seeds = study_seeds(config, {int(row["scene_seed"]) for row in data.episodes})
+    chosen = conditions(config)
+    jobs = [Job(c, task, i, seed) for c in chosen for task in config.tasks for i, seed in enumerate(seeds[task])]
+    bar = tqdm(total=len(jobs), desc="study", unit="episode", disable=not progress)
+    records = execute(spec, jobs, config.workers, ray_address, progress=bar.update)
+    bar.close()
+    atomic_write_bytes(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in records).encode())
+
+    names = [c.name for c in chosen]
+    settings = {
+        **asdict(config),
+        "data": str(data_dir),
+        "data_fingerprint": data.fingerprint(),
+        "runs": run_dirs,
+        "ray": ray_address,
+        "scene_seeds": seeds,
+    }
+    result = report.results(records, names, list(config.tasks), settings)
+    atomic_write_bytes(out / "results.json", json.dumps(result, indent=2).encode())
+    atomic_write_bytes(out / "results.md", report.markdown(result).encode())
+    figures.success_chart(result, out / "success.png")
+    _paths_figure(data, records, out)
+    _videos(spec, [c for c in chosen if c.name in ("imitation", "lila", "lilac")], seeds, config, out)
+    return result
+
+
+def _paths_figure(data, records: list[dict], out: Path) -> None:
+    from lilac.data.summary import demo_paths
+
+    rollouts = {
+        name: [r["ee_path"] for r in records if r["condition"] == name and r["task"] == TRAJECTORY_TASK]
+        for name in ("lila", "lilac")
+    }
+    rollouts = {name: paths for name, paths in rollouts.items() if paths}
+    if rollouts:
+        training = demo_paths(data).get(TRAJECTORY_TASK, [])
+        figures.path_chart(training, rollouts, TRAJECTORY_TASK, out / f"paths-{TRAJECTORY_TASK}.png")
+
+
+def _videos(spec: WorkerSpec, chosen, seeds: dict[str, list[int]], config: StudyConfig, out: Path) -> None:
+    """Re-run the first open-drawer scene of each main condition with a camera (episodes are deterministic)."""
+    if config.videos <= 0 or TRAJECTORY_TASK not in seeds:
+        return
+    from lilac.world.render import DeskRenderer, write_video
+    from lilac.world.sim import process_sim
+
+    renderer = DeskRenderer(process_sim(), 320, 240)
+    try:
+        for condition in chosen[: config.videos]:
+            frames: list = []
+            job = Job(condition, TRAJECTORY_TASK, 0, seeds[TRAJECTORY_TASK][0])
+            run_job(spec, job, on_tick=lambda _, frames=frames: frames.append(renderer.frame()))
+            write_video(frames, out / "videos" / f"{condition.name}-{TRAJECTORY_TASK}-0.mp4", fps=10)
+    finally:
+        renderer.close()

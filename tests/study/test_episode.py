@@ -1,0 +1,61 @@
+"""One study episode, and the held-out scenes of the protocol."""
+
+import pytest
+
+from lilac.data.utterances import HELD_OUT, training_utterances
+from lilac.runtime.policy import Policy
+from lilac.study.episode import Condition, instruction_phrasings, run_episode
+from lilac.study.operator import POP, REVERSE, UNDO, preset
+from lilac.study.protocol import StudyConfig, conditions, study_seeds
+from lilac.world.tasks import SUBTASKS
+
+
+@pytest.fixture()
+def lilac(tiny_runs, encoder):
+    return Policy.load(tiny_runs / "lilac", encoder=encoder)
+
+
+def test_a_lilac_episode_is_judged_by_the_world_and_spoken_in_held_out_words(lilac, sim):
+    condition = Condition("lilac", "lilac", corrections=True)
+    record = run_episode(sim, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
+    assert set(record.subtasks) == set(SUBTASKS) and 1 <= record.steps <= 60
+    assert len(record.ee_path) == record.steps + 1
+    assert record.instruction in {text for text, _ in HELD_OUT["instruction"]}
+    held_out = {text for items in HELD_OUT.values() for text, _ in items}
+    training = {text for text, _ in training_utterances()}
+    for _, words in record.utterances:
+        assert words in held_out | {POP, UNDO, REVERSE} and words not in training
+    assert 0 <= record.correction_ticks <= record.steps
+    assert record.corrections <= preset("default").max_corrections
+    again = run_episode(sim, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
+    assert again.as_dict() == record.as_dict()  # the same scene and operator: the same episode
+
+
+def test_the_operator_only_speaks_when_the_condition_allows(lilac, sim):
+    record = run_episode(sim, lilac, Condition("lila", "lilac"), "clean-trash", 12, preset("sloppy"), max_seconds=4.0)
+    assert record.utterances == [] and record.corrections == 0 and record.correction_ticks == 0
+
+
+def test_instructions_are_held_out_first():
+    phrasings = instruction_phrasings("water-plant", seed=3)
+    assert {p for p, m in HELD_OUT["instruction"] if m == "water-plant"} == set(phrasings[:2])
+    assert phrasings[-1] not in {p for p, _ in HELD_OUT["instruction"]}
+
+
+def test_study_scenes_avoid_every_training_scene():
+    config = StudyConfig(episodes=5, tasks=("open-drawer", "insert-book"))
+    seeds = study_seeds(config, used=set())
+    taken = {seeds["open-drawer"][1], seeds["insert-book"][3]}
+    again = study_seeds(config, used=taken)
+    assert again == study_seeds(config, used=taken)  # deterministic
+    for task in config.tasks:
+        assert len(set(again[task])) == 5 and not set(again[task]) & taken
+    assert again["open-drawer"][0] == seeds["open-drawer"][0]  # untouched scenes stay
+
+
+def test_conditions_and_their_errors():
+    names = [c.name for c in conditions(StudyConfig(ablations=("no-retrieval", "no-gating", "demos", "presets")))]
+    assert names[:3] == ["imitation", "lila", "lilac"]
+    assert {"lilac-no-retrieval", "lilac-no-gating", "lilac-5demos", "lilac-20demos", "lilac-sloppy"} <= set(names)
+    with pytest.raises(ValueError, match="unknown task"):
+        conditions(StudyConfig(tasks=("make-coffee",)))

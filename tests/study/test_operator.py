@@ -1,0 +1,83 @@
+"""The simulated operator's hand (stick, button) and its choice of correction."""
+
+import numpy as np
+import pytest
+
+from lilac.data.utterances import HELD_OUT, training_utterances
+from lilac.study.corrections import candidates, choose
+from lilac.study.operator import PRESETS, OperatorConfig, SimulatedOperator, fit, preset
+
+SCALE = np.array([0.01, 0.01, 0.01, 0.02, 0.02, 0.02])
+BASES = np.eye(6)[:, :2]  # a space that moves x and y only
+
+
+def operator(**overrides) -> SimulatedOperator:
+    config = OperatorConfig(**{**PRESETS["perfect"].__dict__, **overrides})
+    return SimulatedOperator("clean-trash", seed=1, config=config, speaks=False)
+
+
+def test_fit_is_the_cosine_to_the_projection():
+    assert fit(np.array([1.0, 1.0, 0, 0, 0, 0]), BASES) == pytest.approx(1.0)
+    assert fit(np.array([0, 0, 1.0, 0, 0, 0]), BASES) == pytest.approx(0.0)
+    assert fit(np.array([1.0, 0, 1.0, 0, 0, 0]), BASES) == pytest.approx(np.sqrt(0.5))
+
+
+def test_perfect_stick_is_the_projection_in_the_unit_disc():
+    person = operator()
+    z = person.stick(np.array([0.3, -0.2, 5.0, 0, 0, 0]), BASES, np.array([1.0, 1.0]))
+    np.testing.assert_allclose(z, [0.3, -0.2], atol=1e-6)
+    z = person.stick(np.array([3.0, 4.0, 0, 0, 0, 0]), BASES, np.array([1.0, 1.0]))
+    np.testing.assert_allclose(z, [0.6, 0.8], atol=1e-6)  # full deflection, same direction
+
+
+def test_lag_deadband_and_signal_dependent_noise():
+    person = operator(lag_ticks=2, deadband=0.1)
+    wants = [np.array([v, 0, 0, 0, 0, 0]) for v in (0.5, 0.6, 0.7, 0.05)]
+    zs = [person.stick(w, BASES, np.ones(2)) for w in wants]
+    assert zs[0][0] == pytest.approx(0.5) and zs[2][0] == pytest.approx(0.5) and zs[3][0] == pytest.approx(0.6)
+    still = operator(deadband=0.1)
+    assert np.all(still.stick(np.array([0.05, 0, 0, 0, 0, 0]), BASES, np.ones(2)) == 0)
+    noisy = operator(noise=0.3)
+    assert np.all(noisy.stick(np.zeros(6), BASES, np.ones(2)) == 0)  # a hand let go has no tremor
+    z = noisy.stick(np.array([0.5, 0, 0, 0, 0, 0]), BASES, np.ones(2))
+    assert not np.allclose(z, [0.5, 0.0])
+
+
+def test_button_is_pressed_only_if_the_call_persists():
+    person = operator(gripper_delay_ticks=2)
+    assert [person.button(1) for _ in range(4)] == [0, 0, 1, 1]
+    person = operator(gripper_delay_ticks=2)
+    assert [person.button(g) for g in (1, 1, -1, -1, -1)] == [0, 0, 0, 0, -1]  # a changed mind is not pressed
+
+
+def test_presets_bracket_the_default():
+    perfect, default, sloppy = preset("perfect"), preset("default"), preset("sloppy")
+    for field in ("noise", "lag_ticks", "deadband", "overshoot_probability", "gripper_delay_ticks", "speak_ticks"):
+        assert getattr(perfect, field) <= getattr(default, field) <= getattr(sloppy, field)
+    with pytest.raises(ValueError, match="unknown operator preset"):
+        preset("heroic")
+
+
+def test_correction_choice_names_the_missing_direction_in_held_out_words(sim):
+    sim.reset(5)
+    right = choose(sim, np.array([0, -1.0, 0, 0, 0, 0]), np.array([0, -1.0, 0, 0, 0, 0]), SCALE)
+    assert right.meaning == "right" and right.opposite == "left"
+    tilt = choose(sim, np.array([0, 0, 0, 0, -2.0, 0.1]), np.array([1.0, 0, 0, 0, -2.0, 0.1]), SCALE)
+    assert tilt.meaning == "tilt down"
+    assert choose(sim, np.zeros(6), np.ones(6), SCALE) is None
+    training = {text for text, _ in training_utterances()}
+    held_out = {text for items in HELD_OUT.values() for text, _ in items}
+    for candidate, direction in candidates(sim, SCALE):
+        assert set(candidate.phrasings) <= held_out and not set(candidate.phrasings) & training
+        assert np.linalg.norm(direction) == pytest.approx(1.0)
+
+
+def test_a_referent_is_named_only_when_heading_for_it(sim):
+    sim.reset(5)
+    tcp = sim.tcp_pose()[0]
+    bin_point = sim.position("trash_bin") + np.array([0.0, 0.0, 0.22])
+    towards_bin = np.concatenate([(bin_point - tcp) / SCALE[:3], np.zeros(3)])
+    chosen = choose(sim, towards_bin, towards_bin, SCALE)
+    assert chosen.kind == "referential" and chosen.meaning == "bin"
+    away = -towards_bin
+    assert choose(sim, towards_bin, away, SCALE).kind == "directional"
