@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import tyro
 
+from lilac.commands import app as app_commands
 from lilac.commands import data as data_commands
 from lilac.commands import language as language_commands
 from lilac.commands import study as study_commands
@@ -22,6 +23,8 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("train",): (train_commands.TrainArgs, train_commands.run_train),
     ("info",): (train_commands.InfoArgs, train_commands.run_info),
     ("study",): (study_commands.StudyArgs, study_commands.run_study),
+    ("serve",): (app_commands.ServeArgs, app_commands.serve),
+    ("demo",): (app_commands.DemoArgs, app_commands.demo),
     ("world", "check"): (world_commands.CheckArgs, world_commands.check),
     ("world", "render"): (world_commands.RenderArgs, world_commands.render),
     ("data", "generate"): (data_commands.GenerateArgs, data_commands.run_generate),

@@ -16,7 +16,7 @@ def test_run_directory_is_self_contained(tiny_run):
     table = json.loads((tiny_run / "exemplars.json").read_text())
     assert {r["alpha"] for r in table} <= {0.0, 1.0} and len(table[0]["embedding"]) == 384
     epochs = [json.loads(line) for line in (tiny_run / "metrics.jsonl").read_text().splitlines()]
-    assert len(epochs) == 8 and config["summary"]["best_epoch"] == int(np.argmin([e["val_loss"] for e in epochs]))
+    assert len(epochs) == 60 and config["summary"]["best_epoch"] == int(np.argmin([e["val_loss"] for e in epochs]))
     assert not any(p.suffix in (".pt", ".pkl", ".pth") for p in tiny_run.iterdir())
 
 

@@ -218,6 +218,10 @@ class Recorder:
             }
         )
 
+    def set_origin(self, origin: dict) -> None:
+        """Where the open episode came from (JSON), for what is only known at its end."""
+        self._require_episode().origin = origin
+
     def abort_episode(self) -> None:
         self._episode = None
 

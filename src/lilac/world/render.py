@@ -31,8 +31,11 @@ class DeskRenderer:
         self._option = mujoco.MjvOption()
         self._option.sitegroup[:] = 0  # hide the model's axis markers and sites
 
-    def frame(self) -> np.ndarray:
-        self._renderer.update_scene(self.sim.data, camera=self.camera, scene_option=self._option)
+    def frame(self, data: mujoco.MjData | None = None, decorate=None) -> np.ndarray:
+        """An RGB frame of ``data`` (default: the sim's own); ``decorate(scene)`` may add geoms."""
+        self._renderer.update_scene(self.sim.data if data is None else data, self.camera, self._option)
+        if decorate is not None:
+            decorate(self._renderer.scene)
         return self._renderer.render()
 
     def close(self) -> None:

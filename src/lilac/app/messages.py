@@ -1,0 +1,90 @@
+"""Every message a page may send, validated before anything acts on it.
+
+A message is one JSON object of at most ``MAX_BYTES`` with a ``type`` and that type's fields, of
+the right JSON types and ranges. Anything else raises ``MessageError``; the server then closes
+that one connection. An over-long *utterance* is not malformed: it reaches the language layer,
+which refuses it with a one-line reason, as the page deserves.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+MAX_BYTES = 16_384
+MAX_TEXT = 12_000  # characters; the language layer refuses anything over 200 with a reason
+SEED_LIMIT = 2**32
+
+
+class MessageError(ValueError):
+    """A malformed message: the connection that sent it is closed."""
+
+
+def _number(value, name: str, low: float, high: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise MessageError(f"{name} must be a finite number")
+    if not low <= value <= high:
+        raise MessageError(f"{name} must be in [{low}, {high}]")
+    return float(value)
+
+
+def _fields(message: dict, allowed: set[str]) -> None:
+    extra = set(message) - allowed - {"type"}
+    if extra:
+        raise MessageError(f"unexpected field {sorted(extra)[0]!r} in a {message['type']} message")
+
+
+def parse(raw: str | bytes) -> dict:
+    """The validated message, with defaults filled in."""
+    if isinstance(raw, bytes):
+        raise MessageError("binary messages are not accepted")
+    if len(raw.encode("utf-8", "surrogatepass")) > MAX_BYTES:
+        raise MessageError(f"message over {MAX_BYTES} bytes")
+    try:
+        message = json.loads(raw, parse_constant=lambda name: math.nan)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise MessageError(f"not JSON: {exc}") from None
+    if not isinstance(message, dict) or not isinstance(message.get("type"), str):
+        raise MessageError("a message is a JSON object with a string 'type'")
+    kind = message["type"]
+    if kind == "input":
+        _fields(message, {"z", "seq"})
+        z = message.get("z")
+        if not isinstance(z, list) or len(z) != 2:
+            raise MessageError("z must be a list of two numbers")
+        seq = message.get("seq", 0)
+        if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq < 2**53:
+            raise MessageError("seq must be a non-negative integer")
+        return {"type": kind, "z": [_number(v, "z", -1.0, 1.0) for v in z], "seq": seq}
+    if kind == "say":
+        _fields(message, {"text"})
+        text = message.get("text")
+        if not isinstance(text, str) or len(text) > MAX_TEXT:
+            raise MessageError(f"text must be a string of at most {MAX_TEXT} characters")
+        return {"type": kind, "text": text}
+    if kind == "gripper":
+        _fields(message, {"command"})
+        if message.get("command") not in ("close", "open", "toggle"):
+            raise MessageError("gripper command must be close, open or toggle")
+        return {"type": kind, "command": message["command"]}
+    if kind == "reset":
+        _fields(message, {"task", "seed", "condition"})
+        out = {"type": kind, "task": message.get("task"), "condition": message.get("condition"), "seed": None}
+        for name in ("task", "condition"):
+            if out[name] is not None and (not isinstance(out[name], str) or len(out[name]) > 64):
+                raise MessageError(f"{name} must be a short string")
+        if message.get("seed") is not None:
+            seed = message["seed"]
+            if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < SEED_LIMIT:
+                raise MessageError(f"seed must be an integer in [0, {SEED_LIMIT})")
+            out["seed"] = seed
+        return out
+    if kind == "record":
+        _fields(message, {"on"})
+        if not isinstance(message.get("on"), bool):
+            raise MessageError("record needs on: true or false")
+        return {"type": kind, "on": message["on"]}
+    if kind == "pop":
+        _fields(message, set())
+        return {"type": kind}
+    raise MessageError(f"unknown message type {kind[:40]!r}")

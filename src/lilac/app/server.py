@@ -1,0 +1,159 @@
+"""The app's server: FastAPI serving the page, and one WebSocket per browser tab.
+
+Threads: the control loop (10 Hz, ``runtime.loop``), the frame streamer (``frames``), and the
+asyncio event loop for the network. Clients never touch the robot directly: their validated
+messages become ``Session`` calls, which the control loop applies on its next tick.
+
+One client controls at a time (the first to connect); the others watch and are told so when they
+try to steer. When the controller leaves, the longest-waiting watcher takes over. A malformed or
+oversized message closes the connection that sent it and nothing else.
+
+Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick), ``reply`` and
+``error``; binary messages are JPEG frames of the live view.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI, WebSocket, WebSocketDisconnect
+from fastapi.responses import FileResponse, JSONResponse
+from fastapi.staticfiles import StaticFiles
+from starlette.concurrency import run_in_threadpool
+
+from lilac.app.frames import FrameStreamer
+from lilac.app.messages import MessageError, parse
+from lilac.runtime.loop import ControlLoop
+from lilac.runtime.session import Session, SessionError
+from lilac.world.tasks import TASKS
+
+STATIC = Path(__file__).parent / "static"
+PUSH_SECONDS = 0.04  # how often each client's sender looks for a new state or frame
+POLICY_VIOLATION = 1008
+
+
+class Hub:
+    """Who is connected, who controls, and the latest state every sender shares."""
+
+    def __init__(self):
+        self.clients: list[WebSocket] = []
+        self.state: dict = {}
+
+    @property
+    def controller(self) -> WebSocket | None:
+        return self.clients[0] if self.clients else None
+
+
+def create_app(session: Session, record_dir: Path, width: int = 640, height: int = 480, hz: float = 10.0) -> FastAPI:
+    loop = ControlLoop(session.tick, hz, on_error=lambda exc: session.messages.append(f"tick failed: {exc}"))
+    streamer = FrameStreamer(session, width, height)
+    hub = Hub()
+
+    async def refresh_state() -> None:
+        while True:
+            snapshot = await run_in_threadpool(session.snapshot)
+            hub.state = {"type": "state", **snapshot, "loop": loop.stats()}
+            await asyncio.sleep(PUSH_SECONDS)
+
+    @asynccontextmanager
+    async def lifespan(_: FastAPI):
+        loop.start()
+        streamer.start()
+        refresher = asyncio.create_task(refresh_state())
+        try:
+            yield
+        finally:
+            refresher.cancel()
+            loop.stop()
+            streamer.stop()
+            session.close()
+
+    app = FastAPI(title="lilac", lifespan=lifespan)
+    app.state.session, app.state.loop, app.state.streamer, app.state.hub = session, loop, streamer, hub
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+
+    @app.get("/")
+    async def index() -> FileResponse:
+        return FileResponse(STATIC / "index.html")
+
+    @app.get("/api/state")
+    async def state() -> JSONResponse:
+        return JSONResponse(hub.state or {"type": "state", **session.snapshot()})
+
+    def handle(message: dict) -> dict | None:
+        kind = message["type"]
+        if kind == "input":
+            session.set_input(message["z"], message["seq"])
+            return None
+        if kind == "gripper":
+            session.press_gripper(message["command"])
+            return None
+        if kind == "say":
+            return {"type": "reply", **session.say(message["text"])}
+        if kind == "pop":
+            return {"type": "reply", "act": "pop", **session.pop()}
+        if kind == "reset":
+            session.reset(message["task"], message["seed"], message["condition"])
+            return {"type": "reply", "act": "reset", "task": session.task, "seed": session.seed}
+        if message["on"]:
+            session.start_recording(record_dir)
+            return {"type": "reply", "act": "record", "recording": True, "dataset": str(record_dir)}
+        episode = session.stop_recording()
+        return {"type": "reply", "act": "record", "recording": False, "episode": episode, "dataset": str(record_dir)}
+
+    async def send(ws: WebSocket) -> None:
+        last_tick, last_frame = None, 0
+        with contextlib.suppress(WebSocketDisconnect, RuntimeError, ConnectionError):
+            while True:
+                if hub.state and hub.state["tick"] != last_tick:
+                    last_tick = hub.state["tick"]
+                    await ws.send_json(hub.state)
+                seq, frame = streamer.latest
+                if seq != last_frame and frame:
+                    last_frame = seq
+                    await ws.send_bytes(frame)
+                await asyncio.sleep(PUSH_SECONDS)
+
+    def hello(ws: WebSocket) -> dict:
+        role = "controller" if hub.controller is ws else "watcher"
+        return {"type": "hello", "role": role, "tasks": list(TASKS), "conditions": list(session.policies)}
+
+    @app.websocket("/ws")
+    async def socket(ws: WebSocket) -> None:
+        await ws.accept()
+        hub.clients.append(ws)
+        await ws.send_json(hello(ws))
+        sender = asyncio.create_task(send(ws))
+        try:
+            while True:
+                raw = await ws.receive()
+                if raw["type"] == "websocket.disconnect":
+                    break
+                try:
+                    message = parse(raw["text"] if raw.get("text") is not None else raw.get("bytes") or b"")
+                except MessageError as exc:
+                    await ws.close(code=POLICY_VIOLATION, reason=str(exc)[:120])
+                    break
+                if ws is not hub.controller:
+                    await ws.send_json({"type": "error", "message": "watching: another page controls the robot"})
+                    continue
+                try:
+                    reply = await run_in_threadpool(handle, message)
+                except (SessionError, ValueError) as exc:
+                    reply = {"type": "error", "message": str(exc)}
+                if reply:
+                    await ws.send_json(reply)
+        except (WebSocketDisconnect, RuntimeError):
+            pass
+        finally:
+            sender.cancel()
+            was_controller = hub.controller is ws
+            hub.clients.remove(ws)
+            if was_controller and hub.controller is not None:
+                with contextlib.suppress(Exception):
+                    await hub.controller.send_json({"type": "role", "role": "controller"})
+
+    return app

@@ -1,0 +1,81 @@
+"""``lilac serve`` (the app on given runs) and ``lilac demo`` (build what is missing, then serve)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+WS_MAX_BYTES = 1 << 20  # the server refuses bigger frames outright; messages.MAX_BYTES applies below
+
+
+@dataclass
+class ServeArgs:
+    """Serve the shared-autonomy app: live view, joystick, corrections, for one or more trained runs."""
+
+    run: tuple[Path, ...] = (Path("out/runs/lilac"),)
+    """Run directories (--run A B C); each one's model kind (imitation, lila, lilac) is its condition."""
+    host: str = "127.0.0.1"
+    """Interface to bind (127.0.0.1: this machine only)."""
+    port: int = 8000
+    record_dir: Path = Path("out/recorded")
+    """Dataset that record mode appends to (created if missing)."""
+    width: int = 640
+    height: int = 480
+
+
+@dataclass
+class DemoArgs:
+    """The main job: generate the default dataset and train LILAC and LILA if missing, then serve the app."""
+
+    data: Path = Path("out/data")
+    runs: Path = Path("out/runs")
+    imitation: bool = False
+    """Also train the imitation baseline if missing (about 10 minutes on 2 cores)."""
+    host: str = "127.0.0.1"
+    port: int = 8000
+    record_dir: Path = Path("out/recorded")
+
+
+def serve(args: ServeArgs) -> int:
+    import uvicorn
+
+    from lilac.app.server import create_app
+    from lilac.language.encoder import CachedEncoder, SentenceEncoder
+    from lilac.runtime.policy import Policy
+    from lilac.runtime.session import Session
+
+    if not 0 < args.port < 65536:
+        raise ValueError(f"--port must be in 1..65535, got {args.port}")
+    for run in args.run:
+        if not (run / "config.json").exists():
+            raise FileNotFoundError(f"{run}: no trained run (train one with `lilac train`, or run `lilac demo`)")
+    encoder = CachedEncoder(SentenceEncoder())
+    policies = {}
+    for run in args.run:
+        policy = Policy.load(run, encoder=encoder)
+        if policy.kind in policies:
+            raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
+        policies[policy.kind] = policy
+    session = Session(policies)
+    app = create_app(session, args.record_dir, args.width, args.height)
+    print(f"lilac app: http://{args.host}:{args.port}/  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
+    uvicorn.run(app, host=args.host, port=args.port, ws_max_size=WS_MAX_BYTES, log_level="warning")
+    return 0
+
+
+def demo(args: DemoArgs) -> int:
+    from tqdm import tqdm
+
+    from lilac.data.generate import TASKS, GenerateConfig, generate
+    from lilac.training.train import TrainConfig, train
+
+    if not (args.data / "meta" / "info.json").exists():
+        config = GenerateConfig()
+        with tqdm(total=len(TASKS) * config.demos_per_task, desc="generate demos", unit="demo") as bar:
+            generate(args.data, config, progress=bar.update)
+    models = ["lilac", "lila"] + (["imitation"] if args.imitation else [])
+    for model in models:
+        if not (args.runs / model / "config.json").exists():
+            train(args.data, args.runs / model, TrainConfig(model=model))
+    runs = tuple(args.runs / m for m in ("lilac", "lila", "imitation") if (args.runs / m / "config.json").exists())
+    return serve(ServeArgs(run=runs, host=args.host, port=args.port, record_dir=args.record_dir))

@@ -1,0 +1,26 @@
+import pytest
+
+from lilac.app.messages import MAX_BYTES, MessageError, parse
+
+
+def test_valid_messages_are_normalised():
+    assert parse('{"type": "input", "z": [0.5, -1]}') == {"type": "input", "z": [0.5, -1.0], "seq": 0}
+    assert parse('{"type": "reset", "task": "open-drawer"}')["seed"] is None
+    assert parse('{"type": "record", "on": true}')["on"] is True
+    assert parse('{"type": "say", "text": "' + "x" * 10_000 + '"}')["text"] == "x" * 10_000
+
+
+@pytest.mark.parametrize(
+    "raw, problem",
+    [
+        ('{"type": "input", "z": [NaN, 0]}', "finite"),
+        ('{"type": "input", "z": [1.5, 0]}', "in \\[-1"),
+        ('{"type": "reset", "seed": 4294967296}', "seed"),
+        ('{"type": "pop", "please": 1}', "unexpected field"),
+        ("x" * (MAX_BYTES + 1), "over"),
+        (b"{}", "binary"),
+    ],
+)
+def test_malformed_messages_name_their_problem(raw, problem):
+    with pytest.raises(MessageError, match=problem):
+        parse(raw)
