@@ -1,5 +1,5 @@
 # Two commands do everything on a fresh machine:
-#   make demo   set up, then run the main job (expert check on every task + a rollout video)
+#   make demo   set up, build the default dataset and LILAC/LILA runs if missing, serve the app
 #   make test   set up, then run the test suite
 VENV ?= .venv
 PYTHON ?= python3
@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.lilac-installed
 OUT ?= out
 
-.PHONY: setup demo test test-all lint bench clean
+.PHONY: setup demo pipeline study test test-all lint bench clean
 
 $(STAMP): pyproject.toml scripts/system-deps.sh
 	bash scripts/system-deps.sh
@@ -21,6 +21,10 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 setup: $(STAMP)
 
 demo: setup
+	$(VENV)/bin/lilac demo --data $(OUT)/data --runs $(OUT)/runs
+
+# Every stage once, with its numbers: world check, a video, data, language eval, training.
+pipeline: setup
 	mkdir -p $(OUT)
 	$(VENV)/bin/lilac world check --task all --episodes 20 --seed 0 --json | tee $(OUT)/world-check.json
 	$(VENV)/bin/lilac world render --task water-plant --seed 0 --out $(OUT)/water-plant.mp4
@@ -30,6 +34,11 @@ demo: setup
 	$(VENV)/bin/lilac language eval --data $(OUT)/data
 	test -f $(OUT)/runs/lilac/config.json || $(VENV)/bin/lilac train --model lilac --data $(OUT)/data --out $(OUT)/runs/lilac
 	$(VENV)/bin/lilac info $(OUT)/runs/lilac
+
+# The simulated user study with default settings (trains imitation, LILA and LILAC if missing).
+study: setup
+	test -f $(OUT)/data/meta/info.json || $(VENV)/bin/lilac data generate --out $(OUT)/data --seed 0
+	$(VENV)/bin/lilac study --data $(OUT)/data --out $(OUT)/study
 
 test: setup
 	$(PY) -m pytest -q
@@ -47,6 +56,8 @@ bench: setup
 	$(PY) benchmarks/language_bench.py
 	$(PY) benchmarks/train_bench.py --data $(OUT)/data
 	$(PY) benchmarks/policy_bench.py --run $(OUT)/runs/lilac
+	$(PY) benchmarks/app_bench.py --runs $(OUT)/runs
+	$(PY) benchmarks/study_bench.py --data $(OUT)/data --runs $(OUT)/runs
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -3,7 +3,8 @@
 A streamer thread copies the simulator's state under the session lock (a few microseconds),
 then renders from its own ``MjData`` outside the lock, so rendering (about 45 ms at 640x480 with
 software Mesa, with the GIL released) never delays a control tick. The two stick axes are drawn
-as arrows at the end effector: the motion a full deflection held for one second would make.
+as arrows at the end effector: the motion a full deflection held for one second would make
+(drawn at least ``MIN_ARROW`` long, so a slow axis still shows its direction).
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ from PIL import Image
 from lilac.world.render import DeskRenderer
 
 AXIS_COLOURS = ([0.95, 0.25, 0.2, 1.0], [0.2, 0.5, 0.95, 1.0])  # stick x: red, stick y: blue
-ARROW_WIDTH = 0.008
-MIN_ARROW = 0.01  # metres; a shorter arrow (a mostly rotating axis) is drawn at this length
+ARROW_WIDTH = 0.014
+MIN_ARROW = 0.08  # metres; a shorter arrow (a slow or mostly rotating axis) is drawn this long to stay visible
 
 
 def add_arrows(scene: mujoco.MjvScene, origin: np.ndarray, axes: list[list[float]]) -> None:

@@ -41,7 +41,8 @@ class EpisodeRecord:
     corrections: int = 0
     misunderstood: int = 0
     correction_ticks: int = 0  # ticks spent with a correction on the stack
-    safety_clips: int = 0
+    safety_clips: int = 0  # ticks on which the safety envelope changed the action
+    safety_by_kind: dict[str, int] = field(default_factory=dict)  # which limit, ticks each
     unsafe_actions: int = 0
     ee_path: list[list[float]] = field(default_factory=list)
 
@@ -101,6 +102,9 @@ def run_episode(
             record.unsafe_actions += 1
             continue
         record.safety_clips += bool(info["safety"]["clipped"])
+        for kind, hit in info["safety"].items():
+            if hit is True and kind != "clipped":
+                record.safety_by_kind[kind] = record.safety_by_kind.get(kind, 0) + 1
         record.steps = tick + 1
         record.subtasks = tracker.update(sim)
         if on_tick:

@@ -25,6 +25,8 @@ def _summary(records: list[dict], max_seconds: float) -> dict:
     ticks = sum(r["steps"] for r in records)
     out["correction_time_fraction"] = round(sum(r["correction_ticks"] for r in records) / max(ticks, 1), 4)
     out["safety_clips_per_episode"] = round(float(np.mean([r["safety_clips"] for r in records])), 2) if n else 0.0
+    kinds = sorted({k for r in records for k in r["safety_by_kind"]})
+    out["safety_clips_by_kind"] = {k: round(sum(r["safety_by_kind"].get(k, 0) for r in records) / n, 2) for k in kinds}
     out["time_limit_seconds"] = max_seconds
     return out
 
