@@ -51,20 +51,33 @@ def demo_paths(data: Dataset) -> dict[str, list[np.ndarray]]:
 
 def plot_paths(data: Dataset, out: Path) -> Path:
     """End-effector paths of every demo, one 3D panel per task, like the paper's training-data figure."""
+    demos = demo_paths(data)
+    return plot_path_panels([(task, demos[task]) for task in sorted(demos)] or [("(no demos)", [])], out)
+
+
+def plot_path_panels(panels: list[tuple[str, list]], out: Path, mark: str = "start", same_view: bool = False) -> Path:
+    """One 3D panel of end-effector paths (T x 3 each) per (title, paths); a dot marks each path's
+    ``mark`` (start or end); ``same_view`` gives every panel the first one's limits, to compare."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    demos = demo_paths(data)
-    tasks = sorted(demos) or ["(no demos)"]
-    fig = plt.figure(figsize=(4 * len(tasks), 4))
-    for i, task in enumerate(tasks):
-        ax = fig.add_subplot(1, len(tasks), i + 1, projection="3d")
-        for path in demos.get(task, []):
-            ax.plot(path[:, 0], path[:, 1], path[:, 2], linewidth=0.8)
-            ax.scatter(*path[0], color="k", s=4)
-        ax.set_title(task, fontsize=10)
+    fig = plt.figure(figsize=(4.2 * len(panels), 4.2))
+    first = None
+    for i, (title, paths) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), i + 1, projection="3d")
+        for path in paths:
+            path = np.asarray(path)
+            ax.plot(path[:, 0], path[:, 1], path[:, 2], linewidth=0.8, alpha=0.85)
+            ax.scatter(*path[0 if mark == "start" else -1], color="k", s=4)
+        if first is None:
+            first = ax
+        elif same_view:
+            ax.set_xlim(first.get_xlim())
+            ax.set_ylim(first.get_ylim())
+            ax.set_zlim(first.get_zlim())
+        ax.set_title(title, fontsize=10)
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")

@@ -46,28 +46,9 @@ def success_chart(result: dict, out: Path) -> Path:
 
 def path_chart(training: list[np.ndarray], rollouts: dict[str, list[np.ndarray]], task: str, out: Path) -> Path:
     """3D end-effector paths: the training demonstrations, then each condition's study rollouts."""
-    plt = _pyplot()
-    panels = [("training", training), *rollouts.items()]
-    fig = plt.figure(figsize=(4.2 * len(panels), 4.2))
-    first = None
-    for i, (title, paths) in enumerate(panels):
-        ax = fig.add_subplot(1, len(panels), i + 1, projection="3d")
-        for path in paths:
-            path = np.asarray(path)
-            ax.plot(path[:, 0], path[:, 1], path[:, 2], linewidth=0.8, alpha=0.8)
-            ax.scatter(*path[-1], color="k", s=4)
-        if first is None:
-            first = ax
-        else:  # one shared view, so the panels compare
-            ax.set_xlim(first.get_xlim())
-            ax.set_ylim(first.get_ylim())
-            ax.set_zlim(first.get_zlim())
-        ax.set_title(f"{task}: {title} ({len(paths)})", fontsize=10)
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_zlabel("z (m)")
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    from lilac.data.summary import plot_path_panels
+
+    panels = [
+        (f"{task}: {title} ({len(paths)})", paths) for title, paths in [("training", training), *rollouts.items()]
+    ]
+    return plot_path_panels(panels, out, mark="end", same_view=True)
