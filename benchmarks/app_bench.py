@@ -55,6 +55,8 @@ def main() -> None:
         frames = 0
         async with websockets.connect(f"ws://127.0.0.1:{port}/ws", max_size=None) as ws:
             await ws.send(json.dumps({"type": "say", "text": "open the drawer"}))
+            await asyncio.sleep(3.0)  # warm-up: first ticks, first frames, torch's first calls
+            app.state.loop.reset_stats()
             seq, done_up_to = 0, 0
             end = time.perf_counter() + args.seconds
             next_send = time.perf_counter()

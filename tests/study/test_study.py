@@ -65,3 +65,31 @@ def test_cli_study_on_a_process_pool_and_on_ray(tiny_dataset, tiny_runs, tmp_pat
 def test_cli_study_errors_are_one_line(tmp_path, capsys):
     assert main(["study", "--data", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
     assert "no dataset" in capsys.readouterr().err
+
+
+def test_study_trains_what_is_missing_and_runs_ablations(tiny_dataset, tmp_path, cache):
+    config = StudyConfig(
+        episodes=1,
+        tasks=("open-drawer",),
+        conditions=("lilac",),
+        ablations=("no-retrieval", "no-gating", "demos"),
+        demos_per_task=(2,),
+        max_seconds=2.0,
+        train_epochs=2,
+        workers=1,
+        videos=0,
+    )
+    result = run_study(tiny_dataset, tmp_path / "s", config, progress=False)
+    names = {"lilac", "lilac-no-retrieval", "lilac-no-gating", "lilac-2demos"}
+    assert set(result["conditions"]) == names
+    assert {t["b"] for t in result["tests"]} == names - {"lilac"}
+    runs = tmp_path / "s" / "runs"
+    assert {p.name for p in runs.iterdir()} == {"lilac", "lila", "lilac-2demos"}
+    ablation_data = json.loads((tmp_path / "s" / "ablation-data" / "demos-2" / "meta" / "info.json").read_text())
+    assert (
+        ablation_data["total_episodes"]
+        > json.loads((tiny_dataset / "meta" / "info.json").read_text())["total_episodes"]
+    )
+    stamp = (runs / "lilac" / "model.safetensors").stat().st_mtime_ns
+    assert run_study(tiny_dataset, tmp_path / "s", config, progress=False) == result
+    assert (runs / "lilac" / "model.safetensors").stat().st_mtime_ns == stamp  # reused, not retrained

@@ -65,6 +65,12 @@ class ControlLoop:
                 deadline = start + k * self.period
             self._stop.wait(max(0.0, deadline - time.perf_counter()))
 
+    def reset_stats(self) -> None:
+        """Forget the timings so far (a benchmark's warm-up)."""
+        self.periods.clear()
+        self.durations.clear()
+        self.skipped = 0
+
     def stats(self) -> dict:
         """Median and p99 tick period and duration so far, in milliseconds."""
         periods, durations = np.asarray(self.periods) * 1e3, np.asarray(self.durations) * 1e3
