@@ -1,9 +1,10 @@
 """The app under load: control-tick period and jitter, input-to-action latency, frame rate.
 
 Serves the real app (LILAC and LILA runs, 640x480 frames streamed) on a local port and drives it
-with a WebSocket client that sends the stick at 20 Hz, as the page does. Latency is measured end
-to end: from sending an input (with a sequence number) to receiving the first state whose tick
-applied it. Prints one JSON object; quote medians and p99s (the machine is shared and noisy).
+with a WebSocket client that sends the stick at 20 Hz, as the page does. Latency is measured twice:
+on the server, the age of the input each tick acts on (its arrival to the tick),
+and end to end, from the client sending an input (with a sequence number) to it receiving the
+first state whose tick applied it. Prints one JSON object; quote medians and p99s (the machine is shared and noisy).
 
     .venv/bin/python benchmarks/app_bench.py --runs out/runs --seconds 30
 """
@@ -57,6 +58,7 @@ def main() -> None:
             await ws.send(json.dumps({"type": "say", "text": "open the drawer"}))
             await asyncio.sleep(3.0)  # warm-up: first ticks, first frames, torch's first calls
             app.state.loop.reset_stats()
+            session.input_delays.clear()
             seq, done_up_to = 0, 0
             end = time.perf_counter() + args.seconds
             next_send = time.perf_counter()
@@ -99,6 +101,8 @@ def main() -> None:
                 "tick_jitter_ms_p99": round(abs(stats.get("period_ms_p99", 0) - 100.0), 2),
                 "tick_duration_ms_median": stats.get("duration_ms_median"),
                 "ticks_skipped": stats["skipped"],
+                "input_age_at_tick_ms_median": round(float(np.median(session.input_delays)) * 1e3, 1),
+                "input_age_at_tick_ms_p99": round(float(np.percentile(session.input_delays, 99)) * 1e3, 1),
                 "input_to_applied_ms_median": round(float(np.median(latencies)), 1),
                 "input_to_applied_ms_p99": round(float(np.percentile(latencies, 99)), 1),
                 "frames_received_per_second": round(frames / args.seconds, 1),

@@ -31,7 +31,7 @@ from lilac.runtime.session import Session, SessionError
 from lilac.world.tasks import TASKS
 
 STATIC = Path(__file__).parent / "static"
-PUSH_SECONDS = 0.04  # how often each client's sender looks for a new state or frame
+FRAME_SECONDS = 0.04  # how often each client's sender looks for a new frame
 POLICY_VIOLATION = 1008
 
 
@@ -41,6 +41,8 @@ class Hub:
     def __init__(self):
         self.clients: list[WebSocket] = []
         self.state: dict = {}
+        self.ticked = asyncio.Event()  # set by the control thread after every tick
+        self.changed = asyncio.Event()  # set when a new state is ready, then replaced
 
     @property
     def controller(self) -> WebSocket | None:
@@ -48,18 +50,24 @@ class Hub:
 
 
 def create_app(session: Session, record_dir: Path, width: int = 640, height: int = 480, hz: float = 10.0) -> FastAPI:
+    hub = Hub()
     loop = ControlLoop(session.tick, hz, on_error=lambda exc: session.messages.append(f"tick failed: {exc}"))
     streamer = FrameStreamer(session, width, height)
-    hub = Hub()
 
     async def refresh_state() -> None:
+        """After every tick: one snapshot for all clients, and wake their senders."""
         while True:
+            await hub.ticked.wait()
+            hub.ticked.clear()
             snapshot = await run_in_threadpool(session.snapshot)
             hub.state = {"type": "state", **snapshot, "loop": loop.stats()}
-            await asyncio.sleep(PUSH_SECONDS)
+            hub.changed.set()
+            hub.changed = asyncio.Event()
 
     @asynccontextmanager
     async def lifespan(_: FastAPI):
+        events = asyncio.get_running_loop()
+        loop.after_tick = lambda: events.call_soon_threadsafe(hub.ticked.set)
         loop.start()
         streamer.start()
         refresher = asyncio.create_task(refresh_state())
@@ -105,6 +113,7 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
         return {"type": "reply", "act": "record", "recording": False, "episode": episode, "dataset": str(record_dir)}
 
     async def send(ws: WebSocket) -> None:
+        """Each new state as soon as it exists; the newest frame, looked for every FRAME_SECONDS."""
         last_tick, last_frame = None, 0
         with contextlib.suppress(WebSocketDisconnect, RuntimeError, ConnectionError):
             while True:
@@ -115,7 +124,8 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
                 if seq != last_frame and frame:
                     last_frame = seq
                     await ws.send_bytes(frame)
-                await asyncio.sleep(PUSH_SECONDS)
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(hub.changed.wait(), FRAME_SECONDS)
 
     def hello(ws: WebSocket) -> dict:
         role = "controller" if hub.controller is ws else "watcher"

@@ -17,9 +17,15 @@ import numpy as np
 
 
 class ControlLoop:
-    def __init__(self, step: Callable[[], None], hz: float = 10.0, on_error: Callable[[Exception], None] | None = None):
+    def __init__(
+        self,
+        step: Callable[[], None],
+        hz: float = 10.0,
+        on_error: Callable[[Exception], None] | None = None,
+        after_tick: Callable[[], None] | None = None,
+    ):
         self.step, self.period = step, 1.0 / hz
-        self.on_error = on_error
+        self.on_error, self.after_tick = on_error, after_tick
         self.periods: deque[float] = deque(maxlen=3000)
         self.durations: deque[float] = deque(maxlen=3000)
         self.skipped = 0
@@ -55,6 +61,8 @@ class ControlLoop:
                 if self.on_error:
                     self.on_error(exc)
             self.durations.append(time.perf_counter() - began)
+            if self.after_tick:
+                self.after_tick()
             k += 1
             deadline = start + k * self.period
             now = time.perf_counter()

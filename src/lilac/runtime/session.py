@@ -58,6 +58,7 @@ class Session:
         self._stopped = self._closed = False
         self._recording: _Recording | None = None
         self.messages: deque[str] = deque(maxlen=20)
+        self.input_delays: deque[float] = deque(maxlen=3000)  # age (s) of the input each tick acts on
         self.last_safety: dict = {}
         self.reset()
 
@@ -175,6 +176,8 @@ class Session:
                     action = self.policy.act(state, self._z)
             action[6] = self._gripper or (action[6] if self.policy.kind == "imitation" else 0)
             self._gripper = 0
+            if self._input_seq != self._applied_seq and not stale:
+                self.input_delays.append(self.clock() - self._input_at)
             self._applied_seq = self._input_seq
             pos, rot = self.sim.tcp_pose()
             grip_before = self.sim.controller.grip_target
