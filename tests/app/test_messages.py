@@ -8,6 +8,7 @@ def test_valid_messages_are_normalised():
     assert parse('{"type": "reset", "task": "open-drawer"}')["seed"] is None
     assert parse('{"type": "record", "on": true}')["on"] is True
     assert parse('{"type": "say", "text": "' + "x" * 10_000 + '"}')["text"] == "x" * 10_000
+    assert len(parse('{"type": "say", "text": "' + "\\u00e9" * 10_000 + '"}')["text"]) == 10_000
 
 
 @pytest.mark.parametrize(
@@ -19,6 +20,9 @@ def test_valid_messages_are_normalised():
         ('{"type": "pop", "please": 1}', "unexpected field"),
         ("x" * (MAX_BYTES + 1), "over"),
         (b"{}", "binary"),
+        ('{"type": "input", "z": [' + "9" * 400 + ", 0]}", "finite"),
+        ('{"type": "input", "z": [' + "9" * 5000 + ", 0]}", "not JSON"),
+        ('{"type": "say", "text": "\\ud800"}', "not valid Unicode"),
     ],
 )
 def test_malformed_messages_name_their_problem(raw, problem):

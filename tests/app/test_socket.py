@@ -28,6 +28,9 @@ BAD_MESSAGES = [
     "[" * 5000 + "]" * 5000,
     json.dumps({"type": "say", "text": "x" * 20_000}),
     "x" * (2 << 20),  # over the server's frame limit
+    '{"type": "input", "z": [' + "9" * 400 + ", 0]}",
+    '{"type": "' + "\u4e2d" * 60 + '"}',  # a refusal reason longer than a close frame allows, unless trimmed
+    '{"type": "say", "text": "\\ud800"}',
     b"\x00\x01binary",
 ]
 
@@ -86,6 +89,18 @@ def test_one_controller_at_a_time_and_handover(app_server):
                 await second.send(json.dumps({"type": "reset", "task": "insert-book", "seed": 9}))
                 reply = await receive_until(second, "reply")
                 assert (reply["task"], reply["seed"]) == ("insert-book", 9)
+
+    asyncio.run(scenario())
+
+
+def test_pages_from_other_sites_are_refused(app_server):
+    async def scenario():
+        with pytest.raises(websockets.exceptions.InvalidStatus, match="403"):
+            async with websockets.connect(app_server["ws"], origin="http://evil.example"):
+                pass
+        host = app_server["url"].removeprefix("http://")
+        async with websockets.connect(app_server["ws"], origin=f"http://{host}") as ws:  # the app's own page
+            assert (await receive_until(ws, "hello"))["type"] == "hello"
 
     asyncio.run(scenario())
 

@@ -117,3 +117,18 @@ def test_close_holds_and_commits(session, tmp_path):
     session.close()
     assert load(tmp_path / "r").episodes[0]["length"] == 3
     assert steer(session, [1.0, 0.0], 3) < 1e-4
+
+
+def test_recording_labels_the_other_way_and_corrections_already_in_force(session, tmp_path):
+    right = next(e for e in session.policy.index.exemplars if e.meaning == "right")
+    session.say(instruction(session))
+    session.say(right.text)
+    session.start_recording(tmp_path / "r")  # a correction is already on the stack
+    steer(session, [0.5, 0.0], 3)
+    assert session.say("no, the other way")["act"] == "reverse"
+    steer(session, [0.5, 0.0], 4)
+    session.stop_recording()
+    data = load(tmp_path / "r")
+    events = data.events(data.episodes[0])
+    left = session.policy.stack[-1].text
+    assert [(e["utterance"], e["start_frame"], e["end_frame"]) for e in events] == [(right.text, 0, 2), (left, 3, 6)]

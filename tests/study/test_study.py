@@ -85,7 +85,9 @@ def test_study_trains_what_is_missing_and_runs_ablations(tiny_dataset, tmp_path,
     assert {t["b"] for t in result["tests"]} == names - {"lilac"}
     runs = tmp_path / "s" / "runs"
     assert {p.name for p in runs.iterdir()} == {"lilac", "lila", "lilac-2demos"}
-    ablation_data = json.loads((tmp_path / "s" / "ablation-data" / "demos-2" / "meta" / "info.json").read_text())
+    (ablation_dir,) = (tmp_path / "s" / "ablation-data").iterdir()
+    assert ablation_dir.name.startswith("demos-2-")
+    ablation_data = json.loads((ablation_dir / "meta" / "info.json").read_text())
     assert (
         ablation_data["total_episodes"]
         > json.loads((tiny_dataset / "meta" / "info.json").read_text())["total_episodes"]

@@ -1,8 +1,9 @@
 """The live view: offscreen frames of the desk with the control space drawn on it, as JPEG.
 
-A streamer thread copies the simulator's state under the session lock (a few microseconds),
-then renders from its own ``MjData`` outside the lock, so rendering (about 45 ms at 640x480 with
-software Mesa, with the GIL released) never delays a control tick. The two stick axes are drawn
+A streamer thread copies the simulator's state and the control space under the session lock
+(well under a millisecond: a copy and one pass of the policy's state path), then renders from
+its own ``MjData`` outside the lock, so rendering (about 45 ms at 640x480 with software Mesa,
+with the GIL released) never delays a control tick. The two stick axes are drawn
 as arrows at the end effector: the motion a full deflection held for one second would make
 (drawn at least ``MIN_ARROW`` long, so a slow axis still shows its direction).
 """
@@ -67,7 +68,10 @@ class FrameStreamer:
         try:
             while not self._stop.is_set():
                 began = time.perf_counter()
-                self.latest = (self.latest[0] + 1, self.render(renderer, data))
+                try:
+                    self.latest = (self.latest[0] + 1, self.render(renderer, data))
+                except Exception as exc:  # one bad frame must not end the live view
+                    self.session.messages.append(f"frame failed: {exc}")
                 self.render_ms.append((time.perf_counter() - began) * 1e3)
                 del self.render_ms[:-200]
                 self._stop.wait(max(0.0, 1.0 / self.fps - (time.perf_counter() - began)))

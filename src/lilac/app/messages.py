@@ -11,8 +11,8 @@ from __future__ import annotations
 import json
 import math
 
-MAX_BYTES = 16_384
 MAX_TEXT = 12_000  # characters; the language layer refuses anything over 200 with a reason
+MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON escapes them
 SEED_LIMIT = 2**32
 
 
@@ -21,7 +21,13 @@ class MessageError(ValueError):
 
 
 def _number(value, name: str, low: float, high: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise MessageError(f"{name} must be a finite number")
+    try:
+        finite = math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        finite = False
+    if not finite:
         raise MessageError(f"{name} must be a finite number")
     if not low <= value <= high:
         raise MessageError(f"{name} must be in [{low}, {high}]")
@@ -38,12 +44,16 @@ def parse(raw: str | bytes) -> dict:
     """The validated message, with defaults filled in."""
     if isinstance(raw, bytes):
         raise MessageError("binary messages are not accepted")
-    if len(raw.encode("utf-8", "surrogatepass")) > MAX_BYTES:
+    try:
+        size = len(raw.encode("utf-8"))
+    except UnicodeEncodeError:
+        raise MessageError("the message is not valid UTF-8 text") from None
+    if size > MAX_BYTES:
         raise MessageError(f"message over {MAX_BYTES} bytes")
     try:
         message = json.loads(raw, parse_constant=lambda name: math.nan)
-    except (json.JSONDecodeError, RecursionError) as exc:
-        raise MessageError(f"not JSON: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError, and integers too long to parse
+        raise MessageError(f"not JSON: {str(exc)[:80]}") from None
     if not isinstance(message, dict) or not isinstance(message.get("type"), str):
         raise MessageError("a message is a JSON object with a string 'type'")
     kind = message["type"]
@@ -61,6 +71,10 @@ def parse(raw: str | bytes) -> dict:
         text = message.get("text")
         if not isinstance(text, str) or len(text) > MAX_TEXT:
             raise MessageError(f"text must be a string of at most {MAX_TEXT} characters")
+        try:
+            text.encode("utf-8")
+        except UnicodeEncodeError:  # a lone surrogate, escaped in the JSON
+            raise MessageError("text is not valid Unicode") from None
         return {"type": kind, "text": text}
     if kind == "gripper":
         _fields(message, {"command"})

@@ -4,9 +4,11 @@ Threads: the control loop (10 Hz, ``runtime.loop``), the frame streamer (``frame
 asyncio event loop for the network. Clients never touch the robot directly: their validated
 messages become ``Session`` calls, which the control loop applies on its next tick.
 
-One client controls at a time (the first to connect); the others watch and are told so when they
-try to steer. When the controller leaves, the longest-waiting watcher takes over. A malformed or
-oversized message closes the connection that sent it and nothing else.
+Only pages served from this host may connect (the Origin header is checked: browsers let any
+site open a WebSocket to 127.0.0.1). One client controls at a time (the first to connect); the
+others watch and are told so when they try to steer. When the controller leaves, the
+longest-waiting watcher takes over. A malformed or oversized message closes the connection that
+sent it and nothing else.
 
 Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick), ``reply`` and
 ``error``; binary messages are JPEG frames of the live view.
@@ -18,6 +20,7 @@ import asyncio
 import contextlib
 from contextlib import asynccontextmanager
 from pathlib import Path
+from urllib.parse import urlparse
 
 from fastapi import FastAPI, WebSocket, WebSocketDisconnect
 from fastapi.responses import FileResponse, JSONResponse
@@ -59,7 +62,11 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
         while True:
             await hub.ticked.wait()
             hub.ticked.clear()
-            snapshot = await run_in_threadpool(session.snapshot)
+            try:
+                snapshot = await run_in_threadpool(session.snapshot)
+            except Exception as exc:  # keep serving; the page shows the last good state
+                session.messages.append(f"state failed: {exc}")
+                continue
             hub.state = {"type": "state", **snapshot, "loop": loop.stats()}
             hub.changed.set()
             hub.changed = asyncio.Event()
@@ -133,11 +140,16 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
 
     @app.websocket("/ws")
     async def socket(ws: WebSocket) -> None:
+        origin = ws.headers.get("origin")
+        if origin and urlparse(origin).netloc != ws.headers.get("host"):
+            await ws.close(code=POLICY_VIOLATION)  # another site's page: browsers let it try, we do not
+            return
         await ws.accept()
-        hub.clients.append(ws)
-        await ws.send_json(hello(ws))
-        sender = asyncio.create_task(send(ws))
+        sender = None
         try:
+            hub.clients.append(ws)
+            await ws.send_json(hello(ws))
+            sender = asyncio.create_task(send(ws))
             while True:
                 raw = await ws.receive()
                 if raw["type"] == "websocket.disconnect":
@@ -145,7 +157,8 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
                 try:
                     message = parse(raw["text"] if raw.get("text") is not None else raw.get("bytes") or b"")
                 except MessageError as exc:
-                    await ws.close(code=POLICY_VIOLATION, reason=str(exc)[:120])
+                    reason = str(exc).encode("ascii", "replace")[:120].decode()  # a close reason fits 123 bytes
+                    await ws.close(code=POLICY_VIOLATION, reason=reason)
                     break
                 if ws is not hub.controller:
                     await ws.send_json({"type": "error", "message": "watching: another page controls the robot"})
@@ -158,10 +171,14 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
                     await ws.send_json(reply)
         except (WebSocketDisconnect, RuntimeError):
             pass
+        except Exception as exc:  # anything unforeseen ends this connection, never the server
+            session.messages.append(f"connection dropped: {type(exc).__name__}")
         finally:
-            sender.cancel()
+            if sender is not None:
+                sender.cancel()
             was_controller = hub.controller is ws
-            hub.clients.remove(ws)
+            if ws in hub.clients:
+                hub.clients.remove(ws)
             if was_controller and hub.controller is not None:
                 with contextlib.suppress(Exception):
                     await hub.controller.send_json({"type": "role", "role": "controller"})

@@ -57,12 +57,12 @@ class ControlLoop:
             last = began
             try:
                 self.step()
+                if self.after_tick:
+                    self.after_tick()
             except Exception as exc:  # a failing tick must not kill the loop that holds the robot
                 if self.on_error:
                     self.on_error(exc)
             self.durations.append(time.perf_counter() - began)
-            if self.after_tick:
-                self.after_tick()
             k += 1
             deadline = start + k * self.period
             now = time.perf_counter()

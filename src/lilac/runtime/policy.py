@@ -102,9 +102,9 @@ class Policy:
         exemplar = next((e for e in self.index.exemplars if e.kind == "directional" and e.meaning == wanted), None)
         if exemplar is None:
             return None
-        top = self.stack[-1]
+        # What is in force now is the opposite primitive: its exemplar is also its text.
         self.stack[-1] = Match(
-            top.text, "reverse", exemplar.text, 1.0, True, exemplar.alpha, exemplar.kind, exemplar.meaning
+            exemplar.text, "reverse", exemplar.text, 1.0, True, exemplar.alpha, exemplar.kind, exemplar.meaning
         )
         self._cache = None
         return self.stack[-1]
@@ -118,10 +118,14 @@ class Policy:
         """Execute whatever an utterance means: a new instruction, a correction, or a control act.
 
         The returned match says what happened; ``accepted`` is False (and nothing changed) when the
-        words were not understood or the act had nothing to act on (undo with an empty stack, a
-        correction before any instruction). ``stop`` is accepted and left to the caller to enforce.
+        words were not understood or the act had nothing to act on (undo with an empty stack, the
+        other way without a directional correction, a correction before any instruction).
+        ``restart`` always succeeds; ``stop`` is accepted and left to the caller to enforce.
         """
-        match = self.index.match(text)
+        return self.apply(self.index.match(text))
+
+    def apply(self, match: Match) -> Match:
+        """``say`` for words already matched (``index.match``), so a caller can match outside a lock."""
         if not match.accepted:
             return match
         if match.act == "instruction":

@@ -53,6 +53,7 @@ class Session:
         self.condition = "lilac" if "lilac" in policies else next(iter(policies))
         self.task, self.seed = TASKS[0], 0
         self._z, self._input_at, self._input_seq, self._applied_seq = np.zeros(2), -np.inf, 0, 0
+        self._applied_z = np.zeros(2)  # the stick as the last tick used it (zero when held)
         self._gripper = 0
         self._history: deque[np.ndarray] = deque(maxlen=10)
         self._stopped = self._closed = False
@@ -88,17 +89,24 @@ class Session:
             self._gripper = GRIPPER_CLOSE if command == "close" else GRIPPER_OPEN_CMD
 
     def say(self, text: object) -> dict:
-        """Any utterance: what it was understood as, and what it did (see ``Policy.say``)."""
+        """Any utterance: what it was understood as, and what it did (see ``Policy.say``).
+
+        The words are matched (a sentence-encoder pass) before taking the lock, so a tick never
+        waits for the language model; only applying the match is done under the lock.
+        """
+        match = self.policy.index.match(text)
         with self.lock:
-            match = self.policy.say(text)
-            reply = match.as_dict()
             if match.accepted and match.act == "correction" and self.condition != "lilac":
-                self.policy.pop()
+                reply = match.as_dict()
                 reply.update(accepted=False, reason=f"{self.condition} takes no corrections; switch to lilac")
+                reply["suggestions"] = []
+            else:
+                match = self.policy.apply(match)
+                reply = match.as_dict()
             if reply["accepted"]:
                 self._stopped = match.act == "stop"
                 if self._recording:
-                    self._recording.language(match)
+                    self._recording.language(match, self.policy)
             self.messages.append(_describe(reply))
             return reply
 
@@ -132,7 +140,7 @@ class Session:
             self._history.clear()
             self._stopped, self._gripper = False, 0
             if self._recording:
-                self._recording.begin(self)
+                self._recording.begin()
 
     def start_recording(self, root: str | Path) -> None:
         from lilac.data.recorder import Recorder
@@ -141,7 +149,9 @@ class Session:
         with self.lock:
             if self._recording is None:
                 self._recording = _Recording(Recorder.open(root, state_names()))
-                self._recording.begin(self)
+                self._recording.begin()
+                # Corrections already in force are events from the recording's first frame.
+                self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
 
     def stop_recording(self) -> int | None:
         """End record mode; returns the index of the episode committed, if any."""
@@ -153,8 +163,8 @@ class Session:
         """Clean stop: hold the robot, commit any recording, refuse further motion."""
         with self.lock:
             self._closed = True
+            self.sim.controller.hold(self.sim.model, self.sim.data)  # first: a failed commit must not skip it
             self.stop_recording()
-            self.sim.controller.hold(self.sim.model, self.sim.data)
 
     # --- the control step -----------------------------------------------------------------------
     def watchdog_tripped(self) -> bool:
@@ -169,16 +179,19 @@ class Session:
             self._history.append(state)
             stale = self.watchdog_tripped()
             action = np.zeros(7)
+            self._applied_z = np.zeros(2)
             if self.policy.current is not None and not self._stopped and not stale:
+                self._applied_z = self._z.copy()
                 if self.policy.kind == "imitation":
                     action = self.policy.act(np.stack(self._history))
                 else:
                     action = self.policy.act(state, self._z)
             action[6] = self._gripper or (action[6] if self.policy.kind == "imitation" else 0)
             self._gripper = 0
-            if self._input_seq != self._applied_seq and not stale:
+            moving = self.policy.current is not None and not self._stopped and not stale
+            if moving and self._input_seq != self._applied_seq:
                 self.input_delays.append(self.clock() - self._input_at)
-            self._applied_seq = self._input_seq
+                self._applied_seq = self._input_seq
             pos, rot = self.sim.tcp_pose()
             grip_before = self.sim.controller.grip_target
             self.last_safety = self.sim.step(action)["safety"]
@@ -246,7 +259,7 @@ class _Recording:
         self.recorder = recorder
         self._open = False
 
-    def begin(self, session: Session) -> None:
+    def begin(self) -> None:
         self.z: list[list[float]] = []
         self.stack_log: list[dict] = []
         self.open_corrections: list[tuple[str, str, int]] = []  # (utterance, kind, start frame)
@@ -261,12 +274,16 @@ class _Recording:
             self.recorder.begin_episode("recorded", policy.instruction.text, session.seed)
             self._open = True
         self.recorder.add_frame(state, action, utterance=policy.current.text)
-        self.z.append([round(float(v), 4) for v in session._z])
+        self.z.append([round(float(v), 4) for v in session._applied_z])
         self.frames += 1
 
-    def language(self, match) -> None:
+    def language(self, match, policy) -> None:
         self.stack_log.append({"frame": self.frames, "act": match.act, "utterance": match.text})
-        if match.act == "correction":
+        if match.act == "reverse":  # the correction in force is now the opposite one
+            self._close_corrections(1)
+            top = policy.stack[-1]
+            self.open_corrections.append((top.text, top.kind or "directional", self.frames))
+        elif match.act == "correction":
             self.open_corrections.append((match.text, match.kind or "directional", self.frames))
         elif match.act in ("undo", "restart", "instruction"):
             self._close_corrections(1 if match.act == "undo" else len(self.open_corrections))
@@ -285,8 +302,8 @@ class _Recording:
         """Commit the episode (None if it has no frames)."""
         if not self._open:
             return None
+        self._close_corrections(len(self.open_corrections))  # while the episode is still open
         self._open = False
-        self._close_corrections(len(self.open_corrections))
         origin = {"task": session.task, "condition": session.condition, "z": self.z, "stack": self.stack_log}
         self.recorder.set_origin({**origin, "subtasks": session.subtasks})
         return self.recorder.end_episode()

@@ -80,6 +80,7 @@ def run_episode(
     policy.instruction, policy.stack = None, []
     words = instruct(policy, task, seed)
     person = SimulatedOperator(task, seed, operator, speaks=condition.corrections)
+    person.instruction = words
     tracker = SubtaskTracker(task)
     record = EpisodeRecord(condition.name, task, seed, tracker.update(sim), 0, None, words)
     history: deque[np.ndarray] = deque(maxlen=policy.config["model"].get("history") or 1)

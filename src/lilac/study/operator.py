@@ -133,7 +133,8 @@ class SimulatedOperator:
         self._intent: Candidate | None = None  # the correction on the stack, as the operator meant it
         self._attempts: dict[str, int] = {}  # misunderstandings so far, per meaning
         self._path: deque[np.ndarray] = deque(maxlen=config.stall_ticks)
-        self.want, self.fit = np.zeros(6), 1.0  # the last tick's a* (normalised) and its fit
+        self.fit = 1.0  # how well the current space served the last tick's a*
+        self.instruction: str | None = None  # the words that set the task, to say again if lost
         self.tick = 0
         self.spoken = 0
         self.misunderstood = 0
@@ -190,10 +191,10 @@ class SimulatedOperator:
         want = self._gently(action[:6]) / policy.action_scale
         state = sim.state()
         bases = policy.bases(state)
-        self.want, self.fit = want, fit(want, bases)
+        self.fit = fit(want, bases)
         said = self._speak(sim, policy, state, want, bases) if self.speaks else []
         if said:
-            bases = policy.bases(state)  # the words changed the space; the hand follows at once
+            bases = policy.bases(state)  # the words changed the space; new stick values follow it
         return Decision(self.stick(want, bases, policy.z_scale), self.button(int(action[6])), said)
 
     # --- speaking (LILAC) ------------------------------------------------------------------
@@ -203,7 +204,9 @@ class SimulatedOperator:
         if self._pending and self.tick >= self._pending[0]:
             intent, self._pending = self._pending[1], None
             return self._say(policy, intent)
-        if self._pending or self._cooldown > 0:
+        if self._pending:
+            return []
+        if self._cooldown > 0:
             self._cooldown -= 1
             return []
         moving = float(np.linalg.norm(want)) >= c.min_motion
@@ -238,6 +241,7 @@ class SimulatedOperator:
     def _say(self, policy, intent: Candidate) -> list[str]:
         """Say the correction (replacing any on the stack) and, if it was taken wrongly, follow up."""
         said = self._pop(policy) if policy.stack else []
+        self._cooldown = self.config.cooldown_ticks
         self.spoken += 1
         attempt = self._attempts.get(intent.meaning, 0)
         words = intent.phrasings[attempt % len(intent.phrasings)]
@@ -248,7 +252,10 @@ class SimulatedOperator:
             return said
         self.misunderstood += 1
         self._attempts[intent.meaning] = attempt + 1  # next time, other words
-        if not match.accepted or self.spoken >= self.config.max_corrections:
+        if match.accepted and match.act == "instruction" and self.instruction:
+            policy.say(self.instruction)  # taken for another task: say the task again
+            return said + [self.instruction]
+        if not match.accepted or match.act != "correction" or self.spoken >= self.config.max_corrections:
             return said
         self.spoken += 1
         if intent.opposite is not None and match.meaning == intent.opposite and policy.say(REVERSE).accepted:

@@ -91,9 +91,13 @@ def execute(
     with ProcessPoolExecutor(workers, mp_context=context) as pool:
         futures = [pool.submit(run_job, spec, job) for job in jobs]
         out = []
-        for future in futures:
-            out.append(future.result())
-            progress and progress()
+        try:
+            for future in futures:
+                out.append(future.result())
+                progress and progress()
+        except BaseException:
+            pool.shutdown(cancel_futures=True)  # a failed episode fails the study now, not at the end
+            raise
     return out
 
 

@@ -29,7 +29,7 @@ def wilson(successes: int, n: int) -> tuple[float, float]:
 
 
 def mcnemar(a: list[bool], b: list[bool]) -> dict:
-    """Exact McNemar test of paired binary outcomes: does b succeed where a fails more than the reverse?"""
+    """Exact two-sided McNemar test of paired binary outcomes: do a and b differ where they disagree?"""
     if len(a) != len(b):
         raise ValueError("paired outcomes need the same number of episodes")
     b_only = sum(1 for x, y in zip(a, b, strict=True) if y and not x)

@@ -45,7 +45,7 @@ def _ablation_data(data_dir: Path, out: Path, demos: int) -> Path:
     """The training dataset regenerated with ``demos`` demos per task, everything else equal."""
     from lilac.data.generate import GenerateConfig, generate
 
-    target = out / "ablation-data" / f"demos-{demos}"
+    target = out / "ablation-data" / f"demos-{demos}-{load(data_dir).fingerprint()[:8]}"
     if (target / "meta" / "info.json").exists():
         return target
     base = json.loads((data_dir / "meta" / "generate_config.json").read_text())
@@ -54,10 +54,13 @@ def _ablation_data(data_dir: Path, out: Path, demos: int) -> Path:
     return target
 
 
-def prepare_runs(data_dir: Path, out: Path, config: StudyConfig, runs: Path | None, progress: bool) -> dict[str, str]:
-    """model key -> run directory, for every model the conditions need."""
+def prepare_runs(
+    data_dir: Path, out: Path, config: StudyConfig, runs: Path | None, progress: bool
+) -> tuple[dict[str, str], list[Path]]:
+    """model key -> run directory, for every model the conditions need; and every dataset they use."""
     needed = {c.model for c in conditions(config)}
     found: dict[str, str] = {}
+    datasets = [data_dir]
     for model in sorted(needed):
         if model in ("imitation", "lila", "lilac"):
             if runs is not None:
@@ -70,10 +73,11 @@ def prepare_runs(data_dir: Path, out: Path, config: StudyConfig, runs: Path | No
         else:  # lilac-<k>demos
             demos = int(model.removeprefix("lilac-").removesuffix("demos"))
             ablation = _ablation_data(data_dir, out, demos)
+            datasets.append(ablation)
             train = TrainConfig(model="lilac", epochs=config.train_epochs)
             found[model] = str(_ensure_run(ablation, out / "runs" / model, train, progress).resolve())
     _check_same_data(data_dir, {m: p for m, p in found.items() if m in ("imitation", "lila", "lilac")})
-    return found
+    return found, datasets
 
 
 def _check_same_data(data_dir: Path, runs: dict[str, str]) -> None:
@@ -105,9 +109,10 @@ def run_study(
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(out / "study_config.json", json.dumps(asdict(config), indent=2).encode())
     data = load(data_dir)
-    run_dirs = prepare_runs(data_dir, out, config, Path(runs) if runs else None, progress)
+    run_dirs, datasets = prepare_runs(data_dir, out, config, Path(runs) if runs else None, progress)
     spec = WorkerSpec(tuple(sorted(run_dirs.items())), config.preset, config.max_seconds)
-    seeds = study_seeds(config, {int(row["scene_seed"]) for row in data.episodes})
+    used = {int(row["scene_seed"]) for root in datasets for row in load(root).episodes}
+    seeds = study_seeds(config, used)
     chosen = conditions(config)
     jobs = [Job(c, task, i, seed) for c in chosen for task in config.tasks for i, seed in enumerate(seeds[task])]
     bar = tqdm(total=len(jobs), desc="study", unit="episode", disable=not progress)

@@ -16,6 +16,7 @@ let seq = 0;
 let role = "watcher";
 let gamepadButtons = [];
 let frameUrl = null;
+const shown = { task: null, condition: null }; // what the server last said, so a choice in progress is kept
 
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
@@ -37,7 +38,9 @@ function connect() {
 }
 
 function send(message) {
-  if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(message));
+  if (!ws || ws.readyState !== WebSocket.OPEN) return false;
+  ws.send(JSON.stringify(message));
+  return true;
 }
 
 function setPill(id, text, ok) {
@@ -72,8 +75,9 @@ function showState(state) {
   window.lilacState = state; // for people poking at the page, and for the browser tests
   setPill("watchdog", state.watchdog ? "holding (no input)" : state.stopped ? "stopped" : "live", !state.watchdog && !state.stopped);
   $("rate").textContent = state.loop && state.loop.period_ms_median ? `tick ${state.loop.period_ms_median} ms` : "";
-  if (document.activeElement !== $("task")) $("task").value = state.task;
-  if (document.activeElement !== $("condition")) $("condition").value = state.condition;
+  for (const name of ["task", "condition"]) {
+    if (state[name] !== shown[name]) $(name).value = shown[name] = state[name]; // only when the server's changes
+  }
   const items = [];
   if (state.instruction) items.push(`<li><b>instruction:</b> ${escape(state.instruction)}</li>`);
   state.stack.forEach((text, i) => items.push(`<li>${escape(text)} <span class="muted">(as "${escape(state.understood[i])}")</span></li>`));
@@ -214,15 +218,17 @@ function setupStick() {
 }
 
 function reset() {
-  send({ type: "reset", task: $("task").value, condition: $("condition").value, seed: Number($("seed").value) || 0 });
+  const seed = Number($("seed").value);
+  if (!Number.isInteger(seed) || seed < 0 || seed >= 2 ** 32) return showError("The seed must be a whole number from 0 to 4294967295.");
+  send({ type: "reset", task: $("task").value, condition: $("condition").value, seed });
 }
 
 $("say-form").addEventListener("submit", (event) => {
   event.preventDefault();
   const text = $("utterance").value;
   if (!text.trim()) return showError("Say something first.");
-  send({ type: "say", text });
-  $("utterance").value = "";
+  if (send({ type: "say", text })) $("utterance").value = "";
+  else showError("Not connected: the words were not sent.");
 });
 $("pop").addEventListener("click", () => send({ type: "pop" }));
 $("gripper").addEventListener("click", () => send({ type: "gripper", command: "toggle" }));
