@@ -26,11 +26,10 @@ from lilac.training.train import TrainConfig
 TRAJECTORY_TASK = "open-drawer"  # the paper's trajectory figure
 
 
-def _ensure_run(data_dir: Path, run: Path, train: TrainConfig, progress: bool) -> Path:
-    """Reuse ``run`` if it was trained with this config on this data, else train it."""
+def _ensure_run(data_dir: Path, fingerprint: str, run: Path, train: TrainConfig, progress: bool) -> Path:
+    """Reuse ``run`` if it was trained with this config on this data (by fingerprint), else train it."""
     from lilac.training.train import train as train_model
 
-    fingerprint = load(data_dir).fingerprint()
     try:
         config = read_config(run)
         if config["train"] == asdict(train) and config["summary"].get("dataset", {}).get("fingerprint") == fingerprint:
@@ -41,11 +40,11 @@ def _ensure_run(data_dir: Path, run: Path, train: TrainConfig, progress: bool) -
     return run
 
 
-def _ablation_data(data_dir: Path, out: Path, demos: int) -> Path:
+def _ablation_data(data_dir: Path, fingerprint: str, out: Path, demos: int) -> Path:
     """The training dataset regenerated with ``demos`` demos per task, everything else equal."""
     from lilac.data.generate import GenerateConfig, generate
 
-    target = out / "ablation-data" / f"demos-{demos}-{load(data_dir).fingerprint()[:8]}"
+    target = out / "ablation-data" / f"demos-{demos}-{fingerprint[:8]}"
     if (target / "meta" / "info.json").exists():
         return target
     base = json.loads((data_dir / "meta" / "generate_config.json").read_text())
@@ -54,13 +53,21 @@ def _ablation_data(data_dir: Path, out: Path, demos: int) -> Path:
     return target
 
 
+def _scene_seeds(data) -> set[int]:
+    return {int(row["scene_seed"]) for row in data.episodes}
+
+
 def prepare_runs(
-    data_dir: Path, out: Path, config: StudyConfig, runs: Path | None, progress: bool
-) -> tuple[dict[str, str], list[Path]]:
-    """model key -> run directory, for every model the conditions need; and every dataset they use."""
+    data_dir: Path, data, out: Path, config: StudyConfig, runs: Path | None, progress: bool
+) -> tuple[dict[str, str], set[int]]:
+    """model key -> run directory, for every model the conditions need; and every scene seed they train on.
+
+    ``data`` is the loaded ``data_dir``: each dataset is read once, for its fingerprint and seeds.
+    """
     needed = {c.model for c in conditions(config)}
+    fingerprint = data.fingerprint()
     found: dict[str, str] = {}
-    datasets = [data_dir]
+    used = _scene_seeds(data)
     for model in sorted(needed):
         if model in ("imitation", "lila", "lilac"):
             if runs is not None:
@@ -69,20 +76,23 @@ def prepare_runs(
                 found[model] = str((runs / model).resolve())
             else:
                 train = TrainConfig(model=model, epochs=config.train_epochs)
-                found[model] = str(_ensure_run(data_dir, out / "runs" / model, train, progress).resolve())
+                run = _ensure_run(data_dir, fingerprint, out / "runs" / model, train, progress)
+                found[model] = str(run.resolve())
         else:  # lilac-<k>demos
             demos = int(model.removeprefix("lilac-").removesuffix("demos"))
-            ablation = _ablation_data(data_dir, out, demos)
-            datasets.append(ablation)
+            ablation_dir = _ablation_data(data_dir, fingerprint, out, demos)
+            ablation = load(ablation_dir)
+            used |= _scene_seeds(ablation)
             train = TrainConfig(model="lilac", epochs=config.train_epochs)
-            found[model] = str(_ensure_run(ablation, out / "runs" / model, train, progress).resolve())
-    _check_same_data(data_dir, {m: p for m, p in found.items() if m in ("imitation", "lila", "lilac")})
-    return found, datasets
+            run = _ensure_run(ablation_dir, ablation.fingerprint(), out / "runs" / model, train, progress)
+            found[model] = str(run.resolve())
+    main_runs = {m: p for m, p in found.items() if m in ("imitation", "lila", "lilac")}
+    _check_same_data(data_dir, fingerprint, main_runs)
+    return found, used
 
 
-def _check_same_data(data_dir: Path, runs: dict[str, str]) -> None:
+def _check_same_data(data_dir: Path, fingerprint: str, runs: dict[str, str]) -> None:
     """The paper's rule: the three conditions are trained on exactly the data the study names."""
-    fingerprint = load(data_dir).fingerprint()
     for model, run in runs.items():
         theirs = read_config(run)["summary"].get("dataset", {}).get("fingerprint")
         if theirs is None:
@@ -109,9 +119,8 @@ def run_study(
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(out / "study_config.json", json.dumps(asdict(config), indent=2).encode())
     data = load(data_dir)
-    run_dirs, datasets = prepare_runs(data_dir, out, config, Path(runs) if runs else None, progress)
+    run_dirs, used = prepare_runs(data_dir, data, out, config, Path(runs) if runs else None, progress)
     spec = WorkerSpec(tuple(sorted(run_dirs.items())), config.preset, config.max_seconds)
-    used = {int(row["scene_seed"]) for root in datasets for row in load(root).episodes}
     seeds = study_seeds(config, used)
     chosen = conditions(config)
     jobs = [Job(c, task, i, seed) for c in chosen for task in config.tasks for i, seed in enumerate(seeds[task])]
