@@ -71,6 +71,14 @@ def _seed(*parts: int) -> int:
     return int(np.random.SeedSequence(list(parts)).generate_state(1)[0])
 
 
+def achieved_action(before: tuple, after: tuple, grip_before: float, grip_after: float) -> np.ndarray:
+    """The dataset's action: the TCP pose change actually achieved (position, rotation vector) and
+    the gripper event (+1 closed, -1 opened, 0 none), from (pos, rot) poses and grip targets."""
+    (pos, rot), (new_pos, new_rot) = before, after
+    event = 0.0 if grip_after == grip_before else (1.0 if grip_after == GRIPPER_CLOSED else -1.0)
+    return np.concatenate([new_pos - pos, rotvec_between(rot, new_rot), [event]])
+
+
 class _Taker:
     """Steps the sim and turns consecutive poses into achieved deltas, dropping pauses."""
 
@@ -81,17 +89,14 @@ class _Taker:
     def step(self, action: np.ndarray) -> None:
         sim = self.sim
         state = sim.state()
-        pos, rot = sim.tcp_pose()
+        before = sim.tcp_pose()
         sim.step(action)
-        new_pos, new_rot = sim.tcp_pose()
-        grip = sim.controller.grip_target
-        event = 0.0 if grip == self._last_grip else (1.0 if grip == GRIPPER_CLOSED else -1.0)
-        self._last_grip = grip
-        delta = np.concatenate([new_pos - pos, rotvec_between(rot, new_rot)])
-        moved = np.linalg.norm(delta[:3]) > PAUSE_TRANSLATION or np.linalg.norm(delta[3:]) > PAUSE_ROTATION
-        if moved or event != 0.0:
+        recorded = achieved_action(before, sim.tcp_pose(), self._last_grip, sim.controller.grip_target)
+        self._last_grip = sim.controller.grip_target
+        moved = np.linalg.norm(recorded[:3]) > PAUSE_TRANSLATION or np.linalg.norm(recorded[3:6]) > PAUSE_ROTATION
+        if moved or recorded[6] != 0.0:
             self.segment.states.append(state)
-            self.segment.actions.append(np.concatenate([delta, [event]]))
+            self.segment.actions.append(recorded)
 
 
 def _correction_action(sim, what: Primitive | Referent, config: GenerateConfig, pace: float) -> np.ndarray:

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lilac.data.generate import achieved_action
 from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_CLOSED, GRIPPER_OPEN_CMD
-from lilac.world.rotations import rotvec_between
 from lilac.world.sim import DeskSim
 from lilac.world.tasks import TASKS, SubtaskTracker, get_task
 
@@ -192,15 +192,11 @@ class Session:
             if moving and self._input_seq != self._applied_seq:
                 self.input_delays.append(self.clock() - self._input_at)
                 self._applied_seq = self._input_seq
-            pos, rot = self.sim.tcp_pose()
-            grip_before = self.sim.controller.grip_target
+            before, grip_before = self.sim.tcp_pose(), self.sim.controller.grip_target
             self.last_safety = self.sim.step(action)["safety"]
             if self._recording:
-                new_pos, new_rot = self.sim.tcp_pose()
-                achieved = np.concatenate([new_pos - pos, rotvec_between(rot, new_rot)])
-                grip = self.sim.controller.grip_target
-                event = 0.0 if grip == grip_before else (1.0 if grip == GRIPPER_CLOSED else -1.0)
-                self._recording.frame(self, state, np.concatenate([achieved, [event]]))
+                after, grip_after = self.sim.tcp_pose(), self.sim.controller.grip_target
+                self._recording.frame(self, state, achieved_action(before, after, grip_before, grip_after))
             self.subtasks = self.tracker.update(self.sim)
 
     # --- what clients see -----------------------------------------------------------------------
