@@ -42,7 +42,7 @@ class Policy:
         self._embedding = {e.text: torch.from_numpy(v) for e, v in zip(index.exemplars, index.embeddings, strict=True)}
         self.instruction: Match | None = None
         self.stack: list[Match] = []
-        self._cache: tuple | None = None
+        self._cache: tuple | None = None  # (utterance, gamma, beta, alpha), valid while it is current
 
     @classmethod
     def load(
@@ -80,19 +80,15 @@ class Policy:
     def _instruct(self, match: Match) -> Match:
         if match.accepted and match.exemplar:
             self.instruction, self.stack = match, []
-            self._cache = None
         return match
 
     def _push(self, match: Match) -> Match:
         if match.accepted and match.exemplar:
             self.stack.append(match)
-            self._cache = None
         return match
 
     def pop(self) -> Match | None:
-        popped = self.stack.pop() if self.stack else None
-        self._cache = None
-        return popped
+        return self.stack.pop() if self.stack else None
 
     def reverse(self) -> Match | None:
         """Replace the latest directional correction by its opposite; None if there is none."""
@@ -106,13 +102,11 @@ class Policy:
         self.stack[-1] = Match(
             exemplar.text, "reverse", exemplar.text, 1.0, True, exemplar.alpha, exemplar.kind, exemplar.meaning
         )
-        self._cache = None
         return self.stack[-1]
 
     def restart(self) -> None:
         """Pop every correction: back to the instruction's control space."""
         self.stack = []
-        self._cache = None
 
     def say(self, text: object) -> Match:
         """Execute whatever an utterance means: a new instruction, a correction, or a control act.
