@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml scripts/system-deps.sh
 	$(PY) -m pip install --quiet --upgrade pip
 	# torch first, pinned: it comes from local disk as a CPU build (an unpinned torch pulls CUDA).
 	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -e '.[test,ray]'
+	$(PY) -m pip install --quiet -e '.[test,ray,franka]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -58,6 +58,7 @@ bench: setup
 	$(PY) benchmarks/policy_bench.py --run $(OUT)/runs/lilac
 	$(PY) benchmarks/app_bench.py --runs $(OUT)/runs
 	$(PY) benchmarks/study_bench.py --data $(OUT)/data --runs $(OUT)/runs
+	$(PY) benchmarks/robot_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

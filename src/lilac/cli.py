@@ -14,6 +14,7 @@ import tyro
 from lilac.commands import app as app_commands
 from lilac.commands import data as data_commands
 from lilac.commands import language as language_commands
+from lilac.commands import robot as robot_commands
 from lilac.commands import study as study_commands
 from lilac.commands import train as train_commands
 from lilac.commands import world as world_commands
@@ -33,6 +34,8 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("language", "label"): (language_commands.LabelArgs, language_commands.run_label),
     ("language", "match"): (language_commands.MatchArgs, language_commands.run_match),
     ("language", "eval"): (language_commands.EvalArgs, language_commands.run_eval),
+    ("robot", "check"): (robot_commands.CheckArgs, robot_commands.check),
+    ("robot", "register"): (robot_commands.RegisterArgs, robot_commands.register),
 }
 
 
@@ -69,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     args = tyro.cli(args_type, args=rest, prog=f"lilac {' '.join(key)}")
     try:
         return int(run(args) or 0)
-    except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:
+    except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:  # RobotError too
         print(f"lilac {' '.join(key)}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -10,8 +10,8 @@ from lilac.runtime.session import Session
 from lilac.world.render import DeskRenderer
 
 
-def test_frames_are_jpeg_with_the_control_space_drawn(tiny_runs, encoder, sim):
-    session = Session({"lilac": Policy.load(tiny_runs / "lilac", encoder=encoder)}, sim=sim)
+def test_frames_are_jpeg_with_the_control_space_drawn(tiny_runs, encoder, sim, robot):
+    session = Session({"lilac": Policy.load(tiny_runs / "lilac", encoder=encoder)}, robot=robot)
     session.reset("open-drawer", 2)
     streamer = FrameStreamer(session, width=320, height=240)
     renderer = DeskRenderer(sim, 320, 240)

@@ -21,10 +21,10 @@ class Clock:
 
 
 @pytest.fixture()
-def session(tiny_runs, encoder, sim):
+def session(tiny_runs, encoder, robot):
     policies = {kind: Policy.load(tiny_runs / kind, encoder=encoder) for kind in ("lilac", "lila", "imitation")}
     clock = Clock()
-    s = Session(policies, sim=sim, clock=clock)
+    s = Session(policies, robot=robot, clock=clock)
     s.clock_control = clock
     s.reset("open-drawer", 4, "lilac")
     return s
@@ -40,12 +40,12 @@ def correction(session) -> str:
 
 def steer(session, z, ticks: int) -> float:
     """Hold the stick for ``ticks`` ticks (fresh input each tick); how far the hand moved."""
-    start = session.sim.tcp_pose()[0]
+    start = session.robot.tcp_pose()[0]
     for _ in range(ticks):
         session.set_input(z)
         session.tick()
         session.clock_control.now += 0.1
-    return float(np.linalg.norm(session.sim.tcp_pose()[0] - start))
+    return float(np.linalg.norm(session.robot.tcp_pose()[0] - start))
 
 
 def test_watchdog_holds_the_robot_when_input_goes_stale(session):
@@ -53,11 +53,11 @@ def test_watchdog_holds_the_robot_when_input_goes_stale(session):
     assert steer(session, [1.0, 0.0], 5) > 0.001
     session.set_input([1.0, 0.0])
     session.clock_control.now += 0.31  # no new input for longer than the watchdog allows
-    start = session.sim.tcp_pose()[0]
+    start = session.robot.tcp_pose()[0]
     for _ in range(3):
         session.tick()
     assert session.watchdog_tripped()
-    assert np.linalg.norm(session.sim.tcp_pose()[0] - start) < 0.002
+    assert np.linalg.norm(session.robot.tcp_pose()[0] - start) < 0.002
 
 
 def test_stop_holds_until_the_next_utterance_and_nan_is_refused(session):

@@ -15,9 +15,9 @@ def lilac(tiny_runs, encoder):
     return Policy.load(tiny_runs / "lilac", encoder=encoder)
 
 
-def test_a_lilac_episode_is_judged_by_the_world_and_spoken_in_held_out_words(lilac, sim):
+def test_a_lilac_episode_is_judged_by_the_world_and_spoken_in_held_out_words(lilac, robot):
     condition = Condition("lilac", "lilac", corrections=True)
-    record = run_episode(sim, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
+    record = run_episode(robot, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
     assert set(record.subtasks) == set(SUBTASKS) and 1 <= record.steps <= 60
     assert len(record.ee_path) == record.steps + 1
     assert record.instruction in {text for text, _ in HELD_OUT["instruction"]}
@@ -27,12 +27,12 @@ def test_a_lilac_episode_is_judged_by_the_world_and_spoken_in_held_out_words(lil
         assert words in held_out | {POP, UNDO, REVERSE} and words not in training
     assert 0 <= record.correction_ticks <= record.steps
     assert record.corrections <= preset("default").max_corrections
-    again = run_episode(sim, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
+    again = run_episode(robot, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
     assert again.as_dict() == record.as_dict()  # the same scene and operator: the same episode
 
 
-def test_the_operator_only_speaks_when_the_condition_allows(lilac, sim):
-    record = run_episode(sim, lilac, Condition("lila", "lilac"), "clean-trash", 12, preset("sloppy"), max_seconds=4.0)
+def test_the_operator_only_speaks_when_the_condition_allows(lilac, robot):
+    record = run_episode(robot, lilac, Condition("lila", "lilac"), "clean-trash", 12, preset("sloppy"), max_seconds=4.0)
     assert record.utterances == [] and record.corrections == 0 and record.correction_ticks == 0
 
 

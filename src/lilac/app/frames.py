@@ -62,9 +62,9 @@ class FrameStreamer:
             self._thread = None
 
     def _run(self) -> None:
-        sim = self.session.sim
-        renderer = DeskRenderer(sim, self.width, self.height)  # the GL context lives on this thread
-        data = mujoco.MjData(sim.model)
+        robot = self.session.robot
+        renderer = DeskRenderer(robot, self.width, self.height)  # the GL context lives on this thread
+        data = mujoco.MjData(robot.model)
         try:
             while not self._stop.is_set():
                 began = time.perf_counter()
@@ -81,13 +81,12 @@ class FrameStreamer:
     def render(self, renderer: DeskRenderer, data: mujoco.MjData) -> bytes:
         session = self.session
         with session.lock:
-            src = session.sim.data
-            data.qpos[:], data.qvel[:], data.time = src.qpos, src.qvel, src.time
-            if data.act.size:
-                data.act[:] = src.act
+            if session.lost:  # nothing new to draw: keep showing the last frame
+                return self.latest[1]
+            session.robot.mirror(data)
             axes = session.axes()
-            origin = session.sim.tcp_pose()[0]
-        mujoco.mj_forward(session.sim.model, data)
+            origin = session.robot.tcp_pose()[0]
+        mujoco.mj_forward(session.robot.model, data)
         pixels = renderer.frame(data, decorate=lambda scene: add_arrows(scene, origin, axes))
         buffer = io.BytesIO()
         Image.fromarray(pixels).save(buffer, "JPEG", quality=self.quality)

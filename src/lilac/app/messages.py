@@ -14,6 +14,7 @@ import math
 MAX_TEXT = 12_000  # characters; the language layer refuses anything over 200 with a reason
 MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON escapes them
 SEED_LIMIT = 2**32
+STICK_SIZES = (2, 6)  # a 2-axis stick; 6 axes in teleop (x, y, z, roll, pitch, yaw)
 
 
 class MessageError(ValueError):
@@ -60,8 +61,8 @@ def parse(raw: str | bytes) -> dict:
     if kind == "input":
         _fields(message, {"z", "seq"})
         z = message.get("z")
-        if not isinstance(z, list) or len(z) != 2:
-            raise MessageError("z must be a list of two numbers")
+        if not isinstance(z, list) or len(z) not in STICK_SIZES:
+            raise MessageError("z must be a list of two numbers (six in teleop)")
         seq = message.get("seq", 0)
         if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq < 2**53:
             raise MessageError("seq must be a non-negative integer")

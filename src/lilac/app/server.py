@@ -29,6 +29,7 @@ from starlette.concurrency import run_in_threadpool
 
 from lilac.app.frames import FrameStreamer
 from lilac.app.messages import MessageError, parse
+from lilac.robot.base import RobotError
 from lilac.runtime.loop import ControlLoop
 from lilac.runtime.session import Session, SessionError
 from lilac.world.tasks import TASKS
@@ -165,7 +166,7 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
                     continue
                 try:
                     reply = await run_in_threadpool(handle, message)
-                except (SessionError, ValueError) as exc:
+                except (SessionError, RobotError, ValueError) as exc:
                     reply = {"type": "error", "message": str(exc)}
                 if reply:
                     await ws.send_json(reply)

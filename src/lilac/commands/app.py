@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 WS_MAX_BYTES = 1 << 20  # the server refuses bigger frames outright; messages.MAX_BYTES applies below
 
@@ -21,6 +22,18 @@ class ServeArgs:
     """Dataset that record mode appends to (created if missing)."""
     width: int = 640
     height: int = 480
+    robot: Literal["desk", "franka"] = "desk"
+    """What the app drives: the simulated desk, or a real Franka (with --robot-ip and --site)."""
+    robot_ip: str | None = None
+    """The Franka's FCI address (--robot franka)."""
+    site: Path | None = None
+    """The Franka's site file: the objects on its desk (`lilac robot register` writes it)."""
+    realtime: bool = True
+    """Enforce real-time scheduling on the Franka (PREEMPT_RT kernel); --no-realtime for franky-sim."""
+    teleop: bool = True
+    """Offer the teleop condition: direct hand control for recording demonstrations and corrections."""
+    kinesthetic: bool = False
+    """Offer kinesthetic recording (a real Franka in guiding mode: the person moves the arm by hand)."""
 
 
 @dataclass
@@ -49,18 +62,47 @@ def serve(args: ServeArgs) -> int:
     for run in args.run:
         if not (run / "config.json").exists():
             raise FileNotFoundError(f"{run}: no trained run (train one with `lilac train`, or run `lilac demo`)")
+    if not args.run and not (args.teleop or args.kinesthetic):
+        raise ValueError("nothing to serve: give --run, or keep --teleop to record demonstrations first")
+    robot = make_serve_robot(args)
     encoder = CachedEncoder(SentenceEncoder())
     policies = {}
     for run in args.run:
-        policy = Policy.load(run, encoder=encoder)
+        policy = Policy.load(run, encoder=encoder, state_names=robot.state_names)
         if policy.kind in policies:
             raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
         policies[policy.kind] = policy
-    session = Session(policies)
+    if args.teleop or args.kinesthetic:
+        from lilac.language.gating import OfflineLabeler
+        from lilac.runtime.teleop import KinestheticPolicy, TeleopPolicy
+
+        labeler = OfflineLabeler(encoder)
+        if args.teleop:
+            policies["teleop"] = TeleopPolicy(labeler, robot.control_hz)
+        if args.kinesthetic:
+            policies["kinesthetic"] = KinestheticPolicy(labeler, robot.control_hz)
+    session = Session(policies, robot)
     app = create_app(session, args.record_dir, args.width, args.height)
     print(f"lilac app: http://{args.host}:{args.port}/  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
     uvicorn.run(app, host=args.host, port=args.port, ws_max_size=WS_MAX_BYTES, log_level="warning")
     return 0
+
+
+def make_serve_robot(args: ServeArgs):
+    """The backend ``serve`` drives."""
+    from lilac.robot.base import make_robot
+
+    if args.robot == "desk":
+        if args.robot_ip or args.site:
+            raise ValueError("--robot-ip and --site are for --robot franka")
+        return make_robot("desk")
+    from lilac.robot.franka import FrankaConfig
+    from lilac.robot.site import load_site
+
+    if not args.robot_ip or not args.site:
+        raise ValueError("--robot franka needs --robot-ip HOST and --site SITE (see docs/robot.md)")
+    config = FrankaConfig(realtime=args.realtime)
+    return make_robot("franka", host=args.robot_ip, site=load_site(args.site), config=config)
 
 
 def demo(args: DemoArgs) -> int:

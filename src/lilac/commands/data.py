@@ -25,10 +25,12 @@ class GenerateArgs:
 
 @dataclass
 class ValidateArgs:
-    """Check a dataset: schema, state names against the world, NaN/inf, lengths, event ranges."""
+    """Check a dataset: schema, state names against the robot, NaN/inf, lengths, event ranges."""
 
     root: Annotated[Path, tyro.conf.Positional]
     """Dataset directory."""
+    site: Path | None = None
+    """A real robot's site file: check the state names against it (default: the simulated desk's)."""
     json: bool = False
     """Print one JSON object."""
 
@@ -63,11 +65,18 @@ def run_generate(args: GenerateArgs) -> int:
 
 def run_validate(args: ValidateArgs) -> int:
     from lilac.data.validate import validate
-    from lilac.world.sim import state_names
 
     if not args.root.exists():
         raise FileNotFoundError(f"{args.root}: no such directory")
-    report = validate(args.root, state_names())
+    if args.site is not None:
+        from lilac.robot.site import load_site, site_state_names
+
+        names = site_state_names(load_site(args.site))
+    else:
+        from lilac.world.sim import state_names
+
+        names = state_names()
+    report = validate(args.root, names)
     if args.json:
         print(json.dumps(report))
     else:

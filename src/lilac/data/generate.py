@@ -71,11 +71,12 @@ def _seed(*parts: int) -> int:
     return int(np.random.SeedSequence(list(parts)).generate_state(1)[0])
 
 
-def achieved_action(before: tuple, after: tuple, grip_before: float, grip_after: float) -> np.ndarray:
+def achieved_action(before: tuple, after: tuple, closed_before: bool, closed_after: bool) -> np.ndarray:
     """The dataset's action: the TCP pose change actually achieved (position, rotation vector) and
-    the gripper event (+1 closed, -1 opened, 0 none), from (pos, rot) poses and grip targets."""
+    the gripper event (+1 closed, -1 opened, 0 none), from (pos, rot) poses and whether the gripper
+    was commanded closed before and after."""
     (pos, rot), (new_pos, new_rot) = before, after
-    event = 0.0 if grip_after == grip_before else (1.0 if grip_after == GRIPPER_CLOSED else -1.0)
+    event = 0.0 if closed_after == closed_before else (1.0 if closed_after else -1.0)
     return np.concatenate([new_pos - pos, rotvec_between(rot, new_rot), [event]])
 
 
@@ -84,15 +85,16 @@ class _Taker:
 
     def __init__(self, sim, segment: Segment):
         self.sim, self.segment = sim, segment
-        self._last_grip = sim.controller.grip_target
+        self._closed = sim.controller.grip_target == GRIPPER_CLOSED
 
     def step(self, action: np.ndarray) -> None:
         sim = self.sim
         state = sim.state()
         before = sim.tcp_pose()
         sim.step(action)
-        recorded = achieved_action(before, sim.tcp_pose(), self._last_grip, sim.controller.grip_target)
-        self._last_grip = sim.controller.grip_target
+        closed = sim.controller.grip_target == GRIPPER_CLOSED
+        recorded = achieved_action(before, sim.tcp_pose(), self._closed, closed)
+        self._closed = closed
         moved = np.linalg.norm(recorded[:3]) > PAUSE_TRANSLATION or np.linalg.norm(recorded[3:6]) > PAUSE_ROTATION
         if moved or recorded[6] != 0.0:
             self.segment.states.append(state)

@@ -111,8 +111,10 @@ class Recorder:
 
     # --- opening ----------------------------------------------------------------------------
     @classmethod
-    def open(cls, root: str | Path, state_names: tuple[str, ...], fps: int = schema.FPS) -> Recorder:
-        """Create a dataset, or open an existing one to append (its state names must match)."""
+    def open(
+        cls, root: str | Path, state_names: tuple[str, ...], fps: int = schema.FPS, robot_type: str = schema.ROBOT_TYPE
+    ) -> Recorder:
+        """Create a dataset, or open an existing one to append (its state names and robot must match)."""
         from lilac.data.dataset import committed_episodes, read_info, read_tasks
 
         root = Path(root)
@@ -122,6 +124,8 @@ class Recorder:
                 raise DatasetError(f"{root}: its state names differ from this world's; refusing to append")
             if info["fps"] != fps:
                 raise DatasetError(f"{root}: recorded at {info['fps']} fps, not {fps}")
+            if info.get("robot_type", robot_type) != robot_type:
+                raise DatasetError(f"{root}: recorded on {info['robot_type']}, not {robot_type}; refusing to append")
             rows = committed_episodes(root)
             stats_path = root / "meta" / "stats.json"
             stats = json.loads(stats_path.read_text()) if stats_path.exists() else {}
@@ -136,7 +140,7 @@ class Recorder:
             raise DatasetError(f"{root} exists, is not empty and is not a lilac dataset")
         info = {
             "codebase_version": schema.CODEBASE_VERSION,
-            "robot_type": schema.ROBOT_TYPE,
+            "robot_type": robot_type,
             "fps": fps,
             "total_episodes": 0,
             "total_frames": 0,

@@ -25,13 +25,15 @@ import torch
 from lilac.data.utterances import opposite
 from lilac.language.retrieval import ExemplarIndex, Match
 from lilac.models.layers import gram_schmidt
+from lilac.runtime.stack import UtteranceStack
 from lilac.training.run import RunError, load
 
 UNIT_SPEED = 0.02  # per tick, for runs trained on unit-length actions (the original's fixed scale)
 
 
-class Policy:
+class Policy(UtteranceStack):
     def __init__(self, config: dict, model, index: ExemplarIndex, run: Path, retrieval: bool = True):
+        super().__init__()
         self.config, self.model, self.index, self.run = config, model, index, run
         self.retrieval = retrieval
         self.kind = config["model"]["kind"]
@@ -40,8 +42,6 @@ class Policy:
         self._scale = np.asarray(norm["scale"], dtype=np.float32) * (UNIT_SPEED if self._mode == "unit" else 1.0)
         self._z_scale = np.asarray(norm.get("z_scale") or [1.0] * config["model"]["latent_dim"], dtype=np.float32)
         self._embedding = {e.text: torch.from_numpy(v) for e, v in zip(index.exemplars, index.embeddings, strict=True)}
-        self.instruction: Match | None = None
-        self.stack: list[Match] = []
         self._cache: tuple | None = None  # (utterance, gamma, beta, alpha), valid while it is current
 
     @classmethod
@@ -66,11 +66,6 @@ class Policy:
         return cls(config, model, ExemplarIndex(exemplars, embeddings, encoder), Path(run), retrieval)
 
     # --- language: the stack -----------------------------------------------------------------
-    @property
-    def current(self) -> Match | None:
-        """The utterance the model is conditioned on: the latest correction, else the instruction."""
-        return self.stack[-1] if self.stack else self.instruction
-
     def set_instruction(self, text: str) -> Match:
         return self._instruct(self.index.match(text))
 
@@ -87,9 +82,6 @@ class Policy:
             self.stack.append(match)
         return match
 
-    def pop(self) -> Match | None:
-        return self.stack.pop() if self.stack else None
-
     def reverse(self) -> Match | None:
         """Replace the latest directional correction by its opposite; None if there is none."""
         if not self.stack or self.stack[-1].kind != "directional":
@@ -103,10 +95,6 @@ class Policy:
             exemplar.text, "reverse", exemplar.text, 1.0, True, exemplar.alpha, exemplar.kind, exemplar.meaning
         )
         return self.stack[-1]
-
-    def restart(self) -> None:
-        """Pop every correction: back to the instruction's control space."""
-        self.stack = []
 
     def say(self, text: object) -> Match:
         """Execute whatever an utterance means: a new instruction, a correction, or a control act.
@@ -138,16 +126,6 @@ class Policy:
         if not done:
             match.accepted, match.reason = False, f"nothing to {match.act}"
         return match
-
-    @property
-    def action_scale(self) -> np.ndarray:
-        """Per-dimension scale from normalised model units to a DeskSim action (6,)."""
-        return self._scale
-
-    @property
-    def z_scale(self) -> np.ndarray:
-        """Latent value of a full stick deflection, per axis."""
-        return self._z_scale
 
     def _language(self, utterance: Match | None = None):
         """(gamma, beta, alpha) of an utterance (default: the current one), cached for the current one."""

@@ -3,12 +3,17 @@
 Everything a front end does goes through a ``Session``: the stick (``set_input``), the gripper
 button, utterances (``say``: instructions, corrections and the dialogue acts), pop, reset, and
 record mode. ``tick()`` is one 10 Hz control step; a ``ControlLoop`` calls it on a fixed clock, so
-nothing a client does (typing, a slow network, a stalled page) can block the robot.
+nothing a client does (typing, a slow network, a stalled page) can block the robot. The robot is
+any backend of ``lilac.robot`` (the MuJoCo desk by default, a real Franka through franky).
 
-Safety, on top of the world's envelope (workspace box, per-tick caps, 1 rad/s joint speed):
+Safety, on top of the backend's envelope (workspace box, per-tick caps, 1 rad/s joint speed):
 - watchdog: no input for ``watchdog_seconds`` and the stick reads zero (and an imitation policy,
   which moves on its own, is held too: the input stream is its dead man's switch);
-- "stop" holds the robot until the next utterance or reset; ``close()`` holds it for good.
+- a non-finite stick value is refused and zeroes the stick at once;
+- "stop" holds the robot until the next utterance or reset; ``close()`` holds it for good;
+- a robot fault (a control exception the backend recovered from) holds the robot until the
+  stick has been let go; a lost robot holds everything, commits any recording and refuses motion
+  until a reset reconnects it.
 """
 
 from __future__ import annotations
@@ -21,12 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
-from lilac.data.generate import achieved_action
-from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_CLOSED, GRIPPER_OPEN_CMD
-from lilac.world.sim import DeskSim
-from lilac.world.tasks import TASKS, SubtaskTracker, get_task
+from lilac.robot.base import Robot, RobotError, make_robot
+from lilac.runtime.recording import Recording
+from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_OPEN_CMD
+from lilac.world.tasks import TASKS, get_task
 
-CONDITIONS = ("imitation", "lila", "lilac")
+CONDITIONS = ("imitation", "lila", "lilac", "teleop", "kinesthetic")
+RELEASED = 0.05  # a stick this close to centre counts as let go (re-arms after a fault)
 
 
 @dataclass(frozen=True)
@@ -42,22 +48,26 @@ class SessionError(ValueError):
 
 
 class Session:
-    def __init__(self, policies: dict, sim: DeskSim | None = None, config: SessionConfig | None = None, clock=None):
+    def __init__(self, policies: dict, robot: Robot | None = None, config: SessionConfig | None = None, clock=None):
         unknown = set(policies) - set(CONDITIONS)
         if not policies or unknown:
             raise SessionError(f"policies must be keyed by {CONDITIONS}, got {sorted(policies)}")
         self.policies, self.config = policies, config or SessionConfig()
-        self.sim = sim or DeskSim()
+        self.robot = robot or make_robot("desk")
         self.clock = clock or time.monotonic
         self.lock = threading.RLock()
         self.condition = "lilac" if "lilac" in policies else next(iter(policies))
-        self.task, self.seed = TASKS[0], 0
+        self.task, self.seed, self.tick_count = TASKS[0], 0, 0
         self._z, self._input_at, self._input_seq, self._applied_seq = np.zeros(2), -np.inf, 0, 0
-        self._applied_z = np.zeros(2)  # the stick as the last tick used it (zero when held)
+        self.applied_z = np.zeros(2)  # the stick as the last tick used it (zero when held)
         self._gripper = 0
         self._history: deque[np.ndarray] = deque(maxlen=10)
         self._stopped = self._closed = False
-        self._recording: _Recording | None = None
+        self.fault: str | None = None  # why the robot is held by a fault, until the stick is let go
+        self.lost: str | None = None  # the robot is gone: why; cleared by a reset that reconnects
+        self._recording: Recording | None = None
+        self._track = None
+        self.subtasks: dict[str, bool] = {}
         self.messages: deque[str] = deque(maxlen=20)
         self.input_delays: deque[float] = deque(maxlen=3000)  # age (s) of the input each tick acts on
         self.last_safety: dict = {}
@@ -67,23 +77,33 @@ class Session:
     def policy(self):
         return self.policies[self.condition]
 
+    @property
+    def stick_axes(self) -> int:
+        """How many numbers the stick sends in this condition (6 for teleop, else the latent size)."""
+        return int(self.policy.z_scale.size) if self.policy.kind != "imitation" else 2
+
     # --- requests from the person --------------------------------------------------------------
     def set_input(self, z, seq: int = 0) -> None:
-        """The stick: two numbers in [-1, 1] (clipped into the unit disc)."""
+        """The stick: numbers in [-1, 1] (clipped into the unit ball), as many as ``stick_axes``."""
         z = np.asarray(z, dtype=float).reshape(-1)
-        if z.shape != (2,) or not np.all(np.isfinite(z)):
-            raise SessionError("the stick must be two finite numbers")
-        norm = float(np.linalg.norm(z))
         with self.lock:
+            if not np.all(np.isfinite(z)):
+                self._z, self._input_at = np.zeros_like(self._z), -np.inf  # hold now, not at the watchdog
+                raise SessionError("the stick must be finite numbers; the robot holds")
+            if z.shape != (self.stick_axes,):
+                raise SessionError(f"the stick sends {self.stick_axes} numbers in {self.condition}, got {z.size}")
+            norm = float(np.linalg.norm(z))
             self._z = z / norm if norm > 1.0 else z
             self._input_at, self._input_seq = self.clock(), int(seq)
+            if self.fault and norm < RELEASED:
+                self.messages.append("stick let go: the robot is armed again")
+                self.fault = None
 
     def press_gripper(self, command: str) -> None:
         """close, open or toggle, executed on the next tick."""
         with self.lock:
             if command == "toggle":
-                closed = self.sim.controller.grip_target == GRIPPER_CLOSED
-                command = "open" if closed else "close"
+                command = "open" if self.robot.gripper_closed else "close"
             if command not in ("close", "open"):
                 raise SessionError(f"gripper command must be close, open or toggle, got {command!r}")
             self._gripper = GRIPPER_CLOSE if command == "close" else GRIPPER_OPEN_CMD
@@ -96,7 +116,7 @@ class Session:
         """
         match = self.policy.index.match(text)
         with self.lock:
-            if match.accepted and match.act == "correction" and self.condition != "lilac":
+            if match.accepted and match.act == "correction" and self.condition in ("lila", "imitation"):
                 reply = match.as_dict()
                 reply.update(accepted=False, reason=f"{self.condition} takes no corrections; switch to lilac")
                 reply["suggestions"] = []
@@ -126,14 +146,19 @@ class Session:
             task = get_task(task).name if task is not None else self.task
             if seed is not None and not 0 <= int(seed) < 2**32:
                 raise SessionError("seed must be in [0, 2**32)")
-            if self._recording:
-                self._recording.end(self)
+            self._end_recording()
             previous = self.policy.instruction
+            if (condition or self.condition) != self.condition and "kinesthetic" in (condition, self.condition):
+                self.robot.guide(condition == "kinesthetic")  # the arm is free only while teaching by hand
             self.condition = condition or self.condition
+            if self._z.size != self.stick_axes:
+                self._z, self._input_at = np.zeros(self.stick_axes), -np.inf
             self.task, self.seed = task, int(seed) if seed is not None else self.seed
-            self.sim.reset(self.seed)
-            self.tracker = SubtaskTracker(self.task)
-            self.subtasks = self.tracker.update(self.sim)
+            self.robot.reset(self.seed)  # a lost robot reconnects here, or this raises RobotError
+            self.lost = self.fault = None
+            self.tick_count = 0
+            self._track = self.robot.track(self.task)
+            self.subtasks = self._track() if self._track else {}
             self.policy.instruction, self.policy.stack = None, []
             if previous is not None:
                 self.policy.say(previous.text)
@@ -144,86 +169,132 @@ class Session:
 
     def start_recording(self, root: str | Path) -> None:
         from lilac.data.recorder import Recorder
-        from lilac.world.sim import state_names
 
         with self.lock:
             if self._recording is None:
-                self._recording = _Recording(Recorder.open(root, state_names()))
-                self._recording.begin()
+                recorder = Recorder.open(root, self.robot.state_names, robot_type=self.robot.robot_type)
+                self._recording = Recording(recorder)
                 # Corrections already in force are events from the recording's first frame.
                 self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
 
     def stop_recording(self) -> int | None:
         """End record mode; returns the index of the episode committed, if any."""
         with self.lock:
-            recording, self._recording = self._recording, None
-            return recording.end(self) if recording else None
+            episode = self._end_recording()
+            self._recording = None
+            return episode
+
+    def _end_recording(self) -> int | None:
+        """Commit the open recorded episode, if any (record mode stays on)."""
+        if not self._recording:
+            return None
+        try:
+            pose, closed = self.robot.tcp_pose(), self.robot.gripper_closed
+        except RobotError:  # the robot is gone: its last frame has no successor, drop only that one
+            self._recording._pending = None
+            pose, closed = None, False
+        return self._recording.end(self, pose, closed)
 
     def close(self) -> None:
         """Clean stop: hold the robot, commit any recording, refuse further motion."""
         with self.lock:
             self._closed = True
-            self.sim.controller.hold(self.sim.model, self.sim.data)  # first: a failed commit must not skip it
-            self.stop_recording()
+            try:
+                self.robot.hold()  # first: a failed commit must not skip it
+            finally:
+                try:
+                    self.stop_recording()
+                finally:
+                    self.robot.close()
 
     # --- the control step -----------------------------------------------------------------------
     def watchdog_tripped(self) -> bool:
         return self.clock() - self._input_at > self.config.watchdog_seconds
 
+    def _held(self) -> bool:
+        """Stopped, faulted or stale: the arm holds and gripper presses are dropped."""
+        return bool(self._stopped or self.fault or self.watchdog_tripped())
+
     def tick(self) -> None:
-        """One control step: read the stick (or let imitation act), step the world, record."""
+        """One control step: read the stick (or let imitation act), step the robot, record."""
         with self.lock:
-            if self._closed:
+            if self._closed or self.lost:
                 return
-            state = self.sim.state()
-            self._history.append(state)
-            stale = self.watchdog_tripped()
-            action = np.zeros(7)
-            self._applied_z = np.zeros(2)
-            if self.policy.current is not None and not self._stopped and not stale:
-                self._applied_z = self._z.copy()
-                if self.policy.kind == "imitation":
-                    action = self.policy.act(np.stack(self._history))
-                else:
-                    action = self.policy.act(state, self._z)
-            action[6] = self._gripper or (action[6] if self.policy.kind == "imitation" else 0)
-            self._gripper = 0
-            moving = self.policy.current is not None and not self._stopped and not stale
-            if moving and self._input_seq != self._applied_seq:
-                self.input_delays.append(self.clock() - self._input_at)
-                self._applied_seq = self._input_seq
-            before, grip_before = self.sim.tcp_pose(), self.sim.controller.grip_target
-            self.last_safety = self.sim.step(action)["safety"]
-            if self._recording:
-                after, grip_after = self.sim.tcp_pose(), self.sim.controller.grip_target
-                self._recording.frame(self, state, achieved_action(before, after, grip_before, grip_after))
-            self.subtasks = self.tracker.update(self.sim)
+            try:
+                self._tick()
+            except RobotError as exc:
+                self._lose(str(exc))
+
+    def _tick(self) -> None:
+        robot = self.robot
+        state = robot.state()
+        self._history.append(state)
+        ready, held = robot.ready, self._held()
+        moving = ready and not held and self.policy.current is not None
+        action = np.zeros(7)
+        self.applied_z = np.zeros_like(self._z)
+        if moving:
+            self.applied_z = self._z.copy()
+            if self.policy.kind == "imitation":
+                action = self.policy.act(np.stack(self._history))
+            else:
+                action = self.policy.act(state, self._z)
+        action[6] = self._gripper or (action[6] if self.policy.kind == "imitation" else 0)
+        self._gripper = 0
+        if moving and self._input_seq != self._applied_seq:
+            self.input_delays.append(self.clock() - self._input_at)
+            self._applied_seq = self._input_seq
+        if self._recording and ready:  # a homing arm is not demonstrating anything
+            self._recording.frame(self, state, robot.tcp_pose(), robot.gripper_closed)
+        if held and ready:
+            robot.hold()
+            report = {"safety": {}}
+        else:  # moving, idle before an instruction (the gripper still works), or homing
+            report = robot.step(action)
+        self.tick_count += 1
+        self.last_safety = report["safety"]
+        if report.get("fault"):
+            self.fault = report["fault"]
+            self.messages.append(f"robot fault: {self.fault}; holding until the stick is let go")
+        if self._track:
+            self.subtasks = self._track()
+
+    def _lose(self, reason: str) -> None:
+        """The robot is gone: hold what can be held, keep what was recorded, tell the person."""
+        self.lost = reason
+        self.messages.append(f"robot lost: {reason}; reset to reconnect")
+        try:
+            self._end_recording()
+        except Exception as exc:  # keep the server up whatever the dataset says
+            self.messages.append(f"recording not committed: {exc}")
 
     # --- what clients see -----------------------------------------------------------------------
     def axes(self) -> list[list[float]]:
         """The control space as motions: per stick axis, the 6-D motion of a full deflection held for
         ``arrow_seconds`` (metres, radians); empty without a latent model or an instruction."""
         policy = self.policy
-        if policy.kind == "imitation" or policy.current is None:
+        if policy.kind == "imitation" or policy.current is None or self.lost:
             return []
-        bases = policy.bases(self.sim.state())
+        bases = policy.bases(self.robot.state())
         per_tick = bases * (policy.z_scale[None, :]) * policy.action_scale[:, None]
-        seconds = self.config.arrow_seconds * self.sim.config.controller.control_hz
+        seconds = self.config.arrow_seconds * self.robot.control_hz
         return (per_tick.T * seconds).round(4).tolist()
 
     def snapshot(self) -> dict:
         with self.lock:
-            pos, _ = self.sim.tcp_pose()
             policy = self.policy
+            alive = not self.lost
             return {
-                "tick": self.sim.tick,
-                "time": round(self.sim.time, 2),
+                "tick": self.tick_count,
+                "time": round(self.tick_count / self.robot.control_hz, 2),
+                "robot": self.robot.name,
                 "condition": self.condition,
                 "conditions": list(self.policies),
+                "stick_axes": self.stick_axes,
                 "task": self.task,
                 "seed": self.seed,
-                "ee": [round(float(v), 4) for v in pos],
-                "gripper_opening": round(self.sim.gripper_opening(), 4),
+                "ee": [round(float(v), 4) for v in self.robot.tcp_pose()[0]] if alive else None,
+                "gripper_opening": round(self.robot.gripper_opening(), 4) if alive else None,
                 "subtasks": self.subtasks,
                 "instruction": policy.instruction.text if policy.instruction else None,
                 "stack": [m.text for m in policy.stack],
@@ -233,6 +304,9 @@ class Session:
                 "applied_input": self._applied_seq,
                 "watchdog": self.watchdog_tripped(),
                 "stopped": self._stopped,
+                "fault": self.fault,
+                "lost": self.lost,
+                "ready": self.robot.ready if alive else False,
                 "recording": self._recording is not None,
                 "safety": {k: v for k, v in self.last_safety.items() if v and k != "ik_residual_m"},
                 "messages": list(self.messages)[-5:],
@@ -246,60 +320,3 @@ def _describe(reply: dict) -> str:
     if reply["act"] in ("instruction", "correction"):
         return f"{reply['text']!r} -> {reply['act']} {reply['exemplar']!r}"
     return f"{reply['text']!r} -> {reply['act']}"
-
-
-class _Recording:
-    """Record mode: one dataset episode per session episode, corrections as events, z and stack in origin."""
-
-    def __init__(self, recorder):
-        self.recorder = recorder
-        self._open = False
-
-    def begin(self) -> None:
-        self.z: list[list[float]] = []
-        self.stack_log: list[dict] = []
-        self.open_corrections: list[tuple[str, str, int]] = []  # (utterance, kind, start frame)
-        self.frames = 0
-        self._open = False
-
-    def frame(self, session: Session, state, action) -> None:
-        policy = session.policy
-        if policy.current is None:
-            return  # nothing has been asked for yet: not part of a demonstration
-        if not self._open:
-            self.recorder.begin_episode("recorded", policy.instruction.text, session.seed)
-            self._open = True
-        self.recorder.add_frame(state, action, utterance=policy.current.text)
-        self.z.append([round(float(v), 4) for v in session._applied_z])
-        self.frames += 1
-
-    def language(self, match, policy) -> None:
-        self.stack_log.append({"frame": self.frames, "act": match.act, "utterance": match.text})
-        if match.act == "reverse":  # the correction in force is now the opposite one
-            self._close_corrections(1)
-            top = policy.stack[-1]
-            self.open_corrections.append((top.text, top.kind or "directional", self.frames))
-        elif match.act == "correction":
-            self.open_corrections.append((match.text, match.kind or "directional", self.frames))
-        elif match.act in ("undo", "restart", "instruction"):
-            self._close_corrections(1 if match.act == "undo" else len(self.open_corrections))
-
-    def pop(self) -> None:
-        self.stack_log.append({"frame": self.frames, "act": "pop", "utterance": None})
-        self._close_corrections(1)
-
-    def _close_corrections(self, count: int) -> None:
-        for _ in range(min(count, len(self.open_corrections))):
-            text, kind, start = self.open_corrections.pop()
-            if self._open and self.frames > start:
-                self.recorder.add_event(text, kind, start, self.frames - 1)
-
-    def end(self, session: Session) -> int | None:
-        """Commit the episode (None if it has no frames)."""
-        if not self._open:
-            return None
-        self._close_corrections(len(self.open_corrections))  # while the episode is still open
-        self._open = False
-        origin = {"task": session.task, "condition": session.condition, "z": self.z, "stack": self.stack_log}
-        self.recorder.set_origin({**origin, "subtasks": session.subtasks})
-        return self.recorder.end_episode()

@@ -1,7 +1,10 @@
 """One study episode: a condition's policy and a simulated operator on one held-out scene.
 
-Success is judged from simulator state by the world's ``SubtaskTracker``, never by the operator
-or the expert it consults. The episode ends when the task is complete or the time limit is up.
+The robot is the desk backend, driven through the robot interface as the app drives it; the
+simulated person watches the simulated scene itself (``robot.sim``), as a person watches a real
+desk. Success is judged from simulator state by the backend's subtask tracker, never by the
+operator or the expert it consults. The episode ends when the task is complete or the time limit
+is up.
 """
 
 from __future__ import annotations
@@ -12,9 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lilac.data.utterances import HELD_OUT, INSTRUCTIONS
+from lilac.robot.desk import DeskRobot
 from lilac.study.operator import OperatorConfig, SimulatedOperator
-from lilac.world.sim import DeskSim
-from lilac.world.tasks import SubtaskTracker
 
 
 @dataclass(frozen=True)
@@ -67,7 +69,7 @@ def instruct(policy, task: str, seed: int) -> str:
 
 
 def run_episode(
-    sim: DeskSim,
+    robot: DeskRobot,
     policy,
     condition: Condition,
     task: str,
@@ -76,18 +78,19 @@ def run_episode(
     max_seconds: float,
     on_tick=None,
 ) -> EpisodeRecord:
-    sim.reset(seed)
+    robot.reset(seed)
+    sim = robot.sim  # what the simulated person sees
     policy.instruction, policy.stack = None, []
     words = instruct(policy, task, seed)
     person = SimulatedOperator(task, seed, operator, speaks=condition.corrections)
     person.instruction = words
-    tracker = SubtaskTracker(task)
-    record = EpisodeRecord(condition.name, task, seed, tracker.update(sim), 0, None, words)
+    track = robot.track(task)
+    record = EpisodeRecord(condition.name, task, seed, track(), 0, None, words)
     history: deque[np.ndarray] = deque(maxlen=policy.config["model"].get("history") or 1)
-    max_steps = int(round(max_seconds * sim.config.controller.control_hz))
+    max_steps = int(round(max_seconds * robot.control_hz))
     for tick in range(max_steps):
-        state = sim.state()
-        record.ee_path.append([round(float(v), 4) for v in sim.tcp_pose()[0]])
+        state = robot.state()
+        record.ee_path.append([round(float(v), 4) for v in robot.tcp_pose()[0]])
         if policy.kind == "imitation":
             history.append(state)
             action = policy.act(np.stack(history))
@@ -98,7 +101,7 @@ def run_episode(
             action[6] = decision.gripper
         record.correction_ticks += bool(policy.stack)
         try:
-            info = sim.step(action)
+            info = robot.step(action)
         except ValueError:
             record.unsafe_actions += 1
             continue
@@ -107,12 +110,12 @@ def run_episode(
             if hit is True and kind != "clipped":
                 record.safety_by_kind[kind] = record.safety_by_kind.get(kind, 0) + 1
         record.steps = tick + 1
-        record.subtasks = tracker.update(sim)
+        record.subtasks = track()
         if on_tick:
             on_tick(sim)
         if record.subtasks["complete"]:
-            record.seconds_to_complete = round(record.steps / sim.config.controller.control_hz, 2)
+            record.seconds_to_complete = round(record.steps / robot.control_hz, 2)
             break
-    record.ee_path.append([round(float(v), 4) for v in sim.tcp_pose()[0]])
+    record.ee_path.append([round(float(v), 4) for v in robot.tcp_pose()[0]])
     record.corrections, record.misunderstood = person.spoken, person.misunderstood
     return record

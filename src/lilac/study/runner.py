@@ -53,11 +53,11 @@ def policy_for(spec: WorkerSpec, condition: Condition):
 
 
 def run_job(spec: WorkerSpec, job: Job, on_tick=None) -> dict:
-    from lilac.world.sim import process_sim
+    from lilac.robot.desk import process_robot
 
     condition = job.condition
     record = run_episode(
-        process_sim(),
+        process_robot(),
         policy_for(spec, condition),
         condition,
         job.task,

@@ -1,7 +1,10 @@
 """From a dataset to training tensors: (state, utterance, alpha, action) and state histories.
 
 Each demo frame is paired with every instruction its episode was paired with (as the original
-paired each demo with several utterances); a correction frame with its correction's utterance.
+paired each demo with several utterances); a correction frame with its correction's utterance; a
+recorded frame (the app's record mode) with the utterance in force when it was recorded, so a
+recording with corrections on some frames trains those frames as corrections and the rest as the
+instruction.
 Actions are the 6-DoF deltas, divided per dimension by the training set's standard deviation
 ("std" normalisation: metres and radians become comparable), or scaled to unit length ("unit",
 what the original released). The gripper command becomes a class: 0 none, 1 close, 2 open.
@@ -49,15 +52,19 @@ def build_samples(data: Dataset, utterance_index: dict[str, int], history: int) 
     for row in data.episodes:
         part = data.episode_slice(row)
         events = data.events(row)
-        texts = row["instructions"] if row["source"] == "demo" or not events else [events[0]["utterance"]]
         n = row["length"]
+        if row["source"] == "recorded":  # each frame under the utterance in force when it was recorded
+            labels = [np.array([utterance_index[data.tasks[t]] for t in data.task_index[part]])]
+        else:
+            texts = row["instructions"] if row["source"] == "demo" or not events else [events[0]["utterance"]]
+            labels = [np.full(n, utterance_index[text]) for text in texts]
         frames = np.arange(part.start, part.stop)
         # History: the last `history` frames of this episode, the first frame repeated before it.
         window = frames[np.clip(np.arange(n)[:, None] + np.arange(-history + 1, 1)[None, :], 0, n - 1)]
         grip = np.select([data.actions[part, 6] > 0.5, data.actions[part, 6] < -0.5], [1, 2], 0)
-        for text in texts:
+        for label in labels:
             rows["states"].append(data.states[part])
-            rows["utterances"].append(np.full(n, utterance_index[text]))
+            rows["utterances"].append(label)
             rows["actions"].append(data.actions[part, :6])
             rows["gripper"].append(grip)
             rows["history"].append(window)

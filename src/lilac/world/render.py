@@ -19,6 +19,9 @@ class RenderError(RuntimeError):
 
 
 class DeskRenderer:
+    """Offscreen frames of ``sim``: a ``DeskSim``, or anything with a MuJoCo ``model`` (a robot
+    backend) when ``frame`` is always given the ``MjData`` to draw."""
+
     def __init__(self, sim: DeskSim, width: int = 320, height: int = 240, camera: str = "overview"):
         self.sim, self.camera = sim, camera
         try:

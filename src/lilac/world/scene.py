@@ -80,9 +80,14 @@ def _add_panda(spec):
     spec.add_exclude(bodyname1="cabinet", bodyname2="drawer")  # the slide joint guides the drawer
 
 
-def build_spec() -> mujoco.MjSpec:
+def world_spec() -> mujoco.MjSpec:
+    """The room without its furniture: light, floor, the cameras and the robot's mount."""
     cameras = "\n    ".join(_camera_xml(name, *cam) for name, cam in CAMERAS.items())
-    spec = mujoco.MjSpec.from_string(_WORLD_XML.replace("{cameras}", cameras))
+    return mujoco.MjSpec.from_string(_WORLD_XML.replace("{cameras}", cameras))
+
+
+def build_spec() -> mujoco.MjSpec:
+    spec = world_spec()
     add_objects(spec.worldbody)
     _add_panda(spec)
     return spec

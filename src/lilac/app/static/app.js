@@ -16,6 +16,7 @@ let seq = 0;
 let role = "watcher";
 let gamepadButtons = [];
 let frameUrl = null;
+let stickAxes = 2; // 6 in the teleop condition: (x, y, z, roll, pitch, yaw) of the hand, base frame
 const shown = { task: null, condition: null }; // what the server last said, so a choice in progress is kept
 
 function connect() {
@@ -73,7 +74,10 @@ function showFrame(blob) {
 
 function showState(state) {
   window.lilacState = state; // for people poking at the page, and for the browser tests
-  setPill("watchdog", state.watchdog ? "holding (no input)" : state.stopped ? "stopped" : "live", !state.watchdog && !state.stopped);
+  stickAxes = state.stick_axes || 2;
+  const held = state.lost ? `robot lost: ${state.lost}` : state.fault ? `fault: ${state.fault} (let go of the stick)`
+    : !state.ready ? "homing" : state.watchdog ? "holding (no input)" : state.stopped ? "stopped" : "";
+  setPill("watchdog", held || "live", !held);
   $("rate").textContent = state.loop && state.loop.period_ms_median ? `tick ${state.loop.period_ms_median} ms` : "";
   for (const name of ["task", "condition"]) {
     if (state[name] !== shown[name]) $(name).value = shown[name] = state[name]; // only when the server's changes
@@ -87,7 +91,7 @@ function showState(state) {
     .join("") || '<tr><td class="muted">no control space (imitation acts alone, or no instruction)</td></tr>';
   $("subtasks").innerHTML = Object.entries(state.subtasks)
     .map(([name, done]) => `<span class="${done ? "done" : ""}">${name}</span>`).join("");
-  $("status").textContent = `t ${state.time}s  ee (${state.ee.join(", ")})  gripper ${state.gripper_opening}` +
+  $("status").textContent = `${state.robot} t ${state.time}s  ee (${(state.ee || []).join(", ")})  gripper ${state.gripper_opening}` +
     (Object.keys(state.safety).length ? `  safety: ${Object.keys(state.safety).join(", ")}` : "");
   $("record").checked = state.recording;
   $("log").innerHTML = state.messages.map((m) => `<li>${escape(m)}</li>`).join("");
@@ -130,10 +134,14 @@ function escape(text) {
 // --- input ---------------------------------------------------------------------------------
 function keyboardZ() {
   const has = (...names) => names.some((n) => keys.has(n));
-  return [
-    (has("ArrowRight", "d") ? 1 : 0) - (has("ArrowLeft", "a") ? 1 : 0),
-    (has("ArrowUp", "w") ? 1 : 0) - (has("ArrowDown", "s") ? 1 : 0),
-  ];
+  const axis = (plus, minus) => (has(...plus) ? 1 : 0) - (has(...minus) ? 1 : 0);
+  if (stickAxes === 6) {
+    // teleop: W/S forward/back (+x away from the robot), A/D left/right (+y is the robot's left),
+    // R/F up/down, J/L roll, I/K pitch, Q/E yaw
+    return [axis(["ArrowUp", "w"], ["ArrowDown", "s"]), axis(["ArrowLeft", "a"], ["ArrowRight", "d"]),
+      axis(["r"], ["f"]), axis(["l"], ["j"]), axis(["i"], ["k"]), axis(["q"], ["e"])];
+  }
+  return [axis(["ArrowRight", "d"], ["ArrowLeft", "a"]), axis(["ArrowUp", "w"], ["ArrowDown", "s"])];
 }
 
 function gamepadZ() {
@@ -145,7 +153,13 @@ function gamepadZ() {
   if (edge(1)) send({ type: "pop" });
   if (edge(9)) reset();
   gamepadButtons = pressed;
-  const z = [pad.axes[0] || 0, -(pad.axes[1] || 0)];
+  const axis = (i) => (Math.abs(pad.axes[i] || 0) > DEADBAND ? pad.axes[i] : 0);
+  const value = (i) => (pad.buttons[i] ? pad.buttons[i].value : 0);
+  const z = stickAxes === 6
+    // teleop: left stick x/y of the hand, right stick z (vertical) and yaw (horizontal),
+    // triggers roll, bumpers pitch
+    ? [-axis(1), -axis(0), -axis(3), value(7) - value(6), value(5) - value(4), -axis(2)]
+    : [pad.axes[0] || 0, -(pad.axes[1] || 0)];
   return Math.hypot(...z) > DEADBAND ? z : null;
 }
 
@@ -153,8 +167,10 @@ function currentZ() {
   const pad = gamepadZ();
   if (pad) return pad;
   const key = keyboardZ();
-  if (key[0] || key[1]) return key;
-  return touch.active ? touch.z : [0, 0];
+  if (key.some((v) => v)) return key;
+  const z = new Array(stickAxes).fill(0);
+  if (touch.active) [z[0], z[1]] = stickAxes === 6 ? [touch.z[1], -touch.z[0]] : touch.z;
+  return z;
 }
 
 function sendInput() {
@@ -171,6 +187,7 @@ function typing() {
 }
 
 const STEER_KEYS = new Set(["ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight", "w", "a", "s", "d"]);
+const TELEOP_KEYS = new Set(["r", "f", "j", "l", "i", "k", "q", "e"]);
 document.addEventListener("keydown", (event) => {
   if (event.key === "Escape") {
     send({ type: "pop" });
@@ -179,7 +196,7 @@ document.addEventListener("keydown", (event) => {
   }
   if (typing()) return;
   const key = event.key.length === 1 ? event.key.toLowerCase() : event.key;
-  if (STEER_KEYS.has(key)) {
+  if (STEER_KEYS.has(key) || (stickAxes === 6 && TELEOP_KEYS.has(key))) {
     keys.add(key);
     event.preventDefault();
   } else if (key === " ") {

@@ -1,0 +1,82 @@
+"""Record mode: one dataset episode per session episode, corrections as events, z and stack in origin.
+
+A frame's action is the pose change the robot actually achieved from that frame to the next (and
+the gripper event between them), as the data generator records it. A real arm is still moving
+when a tick returns, so each frame is written one tick late, when the next pose is known; on the
+desk the numbers are the same as reading the pose right after the step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lilac.data.generate import achieved_action
+
+
+class Recording:
+    def __init__(self, recorder):
+        self.recorder = recorder
+        self._open = False
+        self.begin()
+
+    def begin(self) -> None:
+        self.z: list[list[float]] = []
+        self.stack_log: list[dict] = []
+        self.open_corrections: list[tuple[str, str, int]] = []  # (utterance, kind, start frame)
+        self.frames = 0
+        self._open = False
+        self._pending: tuple | None = None  # (state, pose, gripper closed, utterance) of the last tick
+
+    def frame(self, session, state, pose, closed: bool) -> None:
+        """The robot's state before this tick's step (the frame's achieved action follows next tick)."""
+        self._flush(pose, closed)
+        policy = session.policy
+        if policy.current is None:
+            return  # nothing has been asked for yet: not part of a demonstration
+        if not self._open:
+            self.recorder.begin_episode("recorded", policy.instruction.text, session.seed)
+            self._open = True
+        self._pending = (state, pose, closed, policy.current.text)
+        self.z.append([round(float(v), 4) for v in session.applied_z])
+
+    def _flush(self, pose, closed: bool) -> None:
+        if self._pending is None:
+            return
+        state, before, closed_before, utterance = self._pending
+        self._pending = None
+        self.recorder.add_frame(state, achieved_action(before, pose, closed_before, closed), utterance=utterance)
+        self.frames += 1
+
+    def language(self, match, policy) -> None:
+        at = self.frames + (self._pending is not None)  # the frame the next tick writes
+        self.stack_log.append({"frame": at, "act": match.act, "utterance": match.text})
+        if match.act == "reverse":  # the correction in force is now the opposite one
+            self._close_corrections(1)
+            top = policy.stack[-1]
+            self.open_corrections.append((top.text, top.kind or "directional", at))
+        elif match.act == "correction":
+            self.open_corrections.append((match.text, match.kind or "directional", at))
+        elif match.act in ("undo", "restart", "instruction"):
+            self._close_corrections(1 if match.act == "undo" else len(self.open_corrections))
+
+    def pop(self) -> None:
+        self.stack_log.append({"frame": self.frames + (self._pending is not None), "act": "pop", "utterance": None})
+        self._close_corrections(1)
+
+    def _close_corrections(self, count: int) -> None:
+        last = self.frames + (self._pending is not None) - 1  # the newest frame, written or pending
+        for _ in range(min(count, len(self.open_corrections))):
+            text, kind, start = self.open_corrections.pop()
+            if self._open and last >= start:
+                self.recorder.add_event(text, kind, start, last)
+
+    def end(self, session, pose: tuple[np.ndarray, np.ndarray], closed: bool) -> int | None:
+        """Commit the episode (None if it has no frames); ``pose``/``closed``: the robot now."""
+        if not self._open:
+            return None
+        self._close_corrections(len(self.open_corrections))  # while the episode is still open
+        self._flush(pose, closed)
+        self._open = False
+        origin = {"task": session.task, "condition": session.condition, "z": self.z, "stack": self.stack_log}
+        self.recorder.set_origin({**origin, "subtasks": session.subtasks})
+        return self.recorder.end_episode()

@@ -1,0 +1,172 @@
+"""From a new robot to a LILAC policy on it, against franky-sim: check, register, teleop recording,
+training on the recording, serving the run; and the robot dropping out mid-motion."""
+
+import json
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+
+from lilac.data.dataset import load
+from lilac.robot.franka import FrankaConfig, FrankaRobot
+from lilac.robot.site import load_site, site_state_names
+from lilac.runtime.loop import ControlLoop
+from lilac.runtime.session import Session
+from tests.robot.test_franka import PERIOD, franka_session, run, tcp
+from tests.robot_fixtures import FrankySim, wait_until
+
+LILAC = [sys.executable, "-m", "lilac.cli"]
+
+
+def cli(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([*LILAC, *args], input=stdin, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def labeler(encoder):
+    from lilac.language.gating import OfflineLabeler
+
+    return OfflineLabeler(encoder)
+
+
+def test_robot_check_moves_comes_back_and_works_the_gripper(franky_sim):
+    out = cli("robot", "check", "--robot-ip", franky_sim.host, "--no-realtime", "--json")
+    assert out.returncode == 0, out.stdout + out.stderr
+    report = json.loads(out.stdout)
+    assert report["connected"] and report["gripper_ok"]
+    assert report["moved_m"] > 0.015 and report["returned_m"] < 0.005
+
+
+def test_robot_check_on_a_host_with_no_robot_is_one_line():
+    started = time.monotonic()
+    out = cli("robot", "check", "--robot-ip", "127.0.0.1", "--no-realtime", "--connect-timeout", "2", "--json")
+    report = json.loads(out.stdout)
+    assert out.returncode == 1 and not report["connected"] and "127.0.0.1" in report["error"]
+    assert "\n" not in report["error"] and time.monotonic() - started < 60
+
+
+def test_register_records_each_object_where_the_hand_is(franky_sim, tmp_path):
+    site = tmp_path / "site.json"
+    # jog 2 cm to the robot's left (+y) and record the marker; record the cup where the hand stops next
+    keys = "aa\n" + "rr\n"
+    out = cli(
+        "robot", "register", "--robot-ip", franky_sim.host, "--no-realtime", "--site", str(site),
+        "--objects", "blue_marker", "yellow_cup", stdin=keys,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stdout + out.stderr
+    registered = load_site(site)
+    marker, cup = (np.array(o.position) for o in registered.objects)
+    assert marker[1] - cup[1] == pytest.approx(0.0, abs=0.005)  # the cup was recorded after moving up only
+    assert cup[2] - marker[2] == pytest.approx(0.02, abs=0.006)
+    assert registered.unregistered() == []
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    from lilac.robot.site import Site, SiteObject
+
+    path = tmp_path_factory.mktemp("site") / "site.json"
+    from lilac.robot.site import save_site
+
+    save_site(Site((SiteObject("blue_marker", (0.45, 0.15, 0.05), "marker", "blue"),)), path)
+    return path
+
+
+def test_teleop_recordings_validate_train_and_serve_on_the_robot(franky_sim, labeler, encoder, site, tmp_path):
+    from lilac.data.validate import validate
+    from lilac.runtime.policy import Policy
+    from lilac.training.train import TrainConfig, train
+
+    session = franka_session(franky_sim.host, labeler, load_site(site))
+    data = tmp_path / "recorded"
+    try:
+        session.start_recording(data)
+        for episode in range(3):
+            session.reset()
+            assert wait_until(lambda: session.robot.ready, 30)
+            session.say("move the hand over to the marker")
+            run(session, 8, z=[1.0, 0.3 * (episode - 1), 0, 0, 0, 0])
+            session.say("a bit to the left")  # a correction: recorded as an event from here to the pop
+            run(session, 6, z=[0, 1.0, 0, 0, 0, 0])
+            session.pop()
+            run(session, 4, z=[0, 0, -0.5, 0, 0, 0])
+        assert session.stop_recording() == 2
+    finally:
+        session.close()
+    report = validate(data, site_state_names(load_site(site)))
+    assert report["ok"], report["problems"]
+    recorded = load(data)
+    assert recorded.info["robot_type"] == "franka_fr3"
+    events = recorded.events(recorded.episodes[0])
+    assert [(e["utterance"], e["kind"]) for e in events] == [("a bit to the left", "directional")]
+    assert events[0]["end_frame"] - events[0]["start_frame"] + 1 == 6
+
+    run_dir = tmp_path / "runs" / "lilac"
+    train(data, run_dir, TrainConfig(model="lilac", epochs=300, val_episodes=1), encoder=encoder, progress=False)
+    robot = FrankaRobot(franky_sim.host, load_site(site), FrankaConfig(realtime=False, dynamics_factor=0.3))
+    policy = Policy.load(run_dir, encoder=encoder, state_names=robot.state_names)
+    served = Session({"lilac": policy}, robot)
+    try:
+        assert wait_until(lambda: robot.ready, 30)
+        assert served.say("move the hand over to the marker")["accepted"]
+        state = served.robot.state()
+        pushes = [[1.0, 0.0], [0.0, 1.0]]
+        steps = [float(np.linalg.norm(served.policy.act(state, z)[:3])) for z in pushes]
+        recorded_step = float(np.median(np.linalg.norm(recorded.actions[:, :3], axis=1)))
+        assert max(steps) > 0.3 * recorded_step  # the main axis asks for about the speed that was recorded
+        start = tcp(served)
+        run(served, 10, z=pushes[int(np.argmax(steps))])
+        assert np.linalg.norm(tcp(served) - start) > 2 * recorded_step  # the learned space moves the real arm
+    finally:
+        served.close()
+
+
+def test_the_robot_dropping_mid_motion_holds_keeps_the_recording_and_the_server(labeler, tmp_path):
+    import uvicorn
+
+    from lilac.app.server import create_app
+    from lilac.commands.app import WS_MAX_BYTES
+
+    sim = FrankySim()
+    session = franka_session(sim.host, labeler)
+    data = tmp_path / "recorded"
+    app = create_app(session, data, 160, 120)
+    server = uvicorn.Server(
+        uvicorn.Config(app, host="127.0.0.1", port=0, ws_max_size=WS_MAX_BYTES, log_level="warning")
+    )
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    try:
+        assert wait_until(lambda: server.started, 30)
+        port = server.servers[0].sockets[0].getsockname()[1]
+        loop: ControlLoop = app.state.loop
+        session.start_recording(data)
+        session.say("move the hand along")
+        feeding = True
+
+        def feed() -> None:
+            while feeding:
+                session.set_input([0, -1.0, 0, 0, 0, 0])
+                time.sleep(PERIOD / 2)
+
+        feeder = threading.Thread(target=feed, daemon=True)
+        feeder.start()
+        assert wait_until(lambda: session.tick_count > 10, 10)
+        sim.kill()  # mid-motion
+        assert wait_until(lambda: session.lost is not None, 5), "the lost robot was not noticed"
+        feeding = False
+        assert "lost" in session.lost and "\n" not in session.lost
+        assert loop.running
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/state", timeout=5) as reply:
+            state = json.loads(reply.read())
+        assert state["lost"] and state["ee"] is None
+        recorded = load(data)
+        assert len(recorded.episodes) == 1 and recorded.episodes[0]["length"] >= 10
+    finally:
+        server.should_exit = True
+        thread.join(15)
+        sim.kill()

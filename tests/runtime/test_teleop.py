@@ -1,0 +1,72 @@
+"""Teleop: direct hand control with free-text language, recorded as the generator records."""
+
+import numpy as np
+import pytest
+
+from lilac.data.dataset import load
+from lilac.data.validate import validate
+from lilac.runtime.session import Session
+from lilac.runtime.teleop import TeleopPolicy
+from lilac.training.samples import build_samples
+from lilac.world.sim import state_names
+
+
+@pytest.fixture()
+def teleop(encoder, robot):
+    from lilac.language.gating import OfflineLabeler
+
+    session = Session({"teleop": TeleopPolicy(OfflineLabeler(encoder))}, robot)
+    session.reset("clean-trash", 3)
+    return session
+
+
+def push(session, z, ticks: int) -> np.ndarray:
+    start = session.robot.tcp_pose()[0]
+    for _ in range(ticks):
+        session.set_input(z)
+        session.tick()
+    return session.robot.tcp_pose()[0] - start
+
+
+def test_words_need_no_model(teleop):
+    first = teleop.say("put the crumpled paper in the bin, any wording")
+    assert first["act"] == "instruction" and first["exemplar"] == first["text"]
+    assert teleop.say("Put the crumpled paper in the bin, any wording")["act"] == "instruction"  # restated
+    left = teleop.say("a bit more to the left")
+    near = teleop.say("closer to the black bin")
+    assert (left["act"], left["kind"]) == ("correction", "directional")
+    assert (near["act"], near["kind"]) == ("correction", "referential")
+    assert teleop.say("undo that")["act"] == "undo" and len(teleop.policy.stack) == 1
+    assert not teleop.say("no, the other way")["accepted"]  # nothing learned to reverse
+    assert not teleop.say("")["accepted"]
+
+
+def test_each_stick_axis_moves_its_own_hand_axis(teleop):
+    teleop.say("move around")
+    with pytest.raises(ValueError, match="6 numbers"):
+        teleop.set_input([1.0, 0.0])
+    moved = push(teleop, [0, 0, 1.0, 0, 0, 0], 5)  # up
+    assert moved[2] > 0.03 and abs(moved[0]) < 0.005 and abs(moved[1]) < 0.005
+    moved = push(teleop, [0, -1.0, 0, 0, 0, 0], 5)  # to the robot's right
+    assert moved[1] < -0.03 and abs(moved[2]) < 0.005
+
+
+def test_teleop_recordings_train_each_frame_under_its_words(teleop, tmp_path):
+    teleop.start_recording(tmp_path / "rec")
+    teleop.say("move the hand forward and up")
+    push(teleop, [1.0, 0, 0, 0, 0, 0], 5)
+    teleop.say("a little to the left")
+    push(teleop, [0, 1.0, 0, 0, 0, 0], 4)
+    teleop.pop()
+    push(teleop, [0, 0, 1.0, 0, 0, 0], 3)
+    assert teleop.stop_recording() == 0
+    assert validate(tmp_path / "rec", state_names())["ok"]
+    data = load(tmp_path / "rec")
+    events = data.events(data.episodes[0])
+    assert [(e["utterance"], e["kind"], e["start_frame"], e["end_frame"]) for e in events] == [
+        ("a little to the left", "directional", 5, 8)
+    ]
+    index = {"move the hand forward and up": 0, "a little to the left": 1}
+    samples = build_samples(data, index, history=1)
+    assert samples.utterances.tolist() == [0] * 5 + [1] * 4 + [0] * 3
+    assert data.actions[5:9, 1].min() > 0.005 and data.actions[:5, 0].min() > 0.005  # achieved, per frame
