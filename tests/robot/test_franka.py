@@ -101,3 +101,21 @@ def test_a_nan_stick_holds_at_once(session):
     still = tcp(session)
     run(session, 5)
     assert np.linalg.norm(tcp(session) - still) < 1e-3
+
+
+def test_a_refused_motion_is_a_fault_the_person_is_told_and_the_arm_holds(session):
+    import franky
+
+    robot = session.robot
+    home = list(robot.config.home)
+    robot._robot.move(franky.JointMotion(home), asynchronous=True)  # another motion is running
+    run(session, 1, z=[1.0, 0, 0, 0, 0, 0])  # the velocity command is refused by franky
+    assert session.fault and "robot fault" in session.messages[-1]
+    held = tcp(session)
+    run(session, 3, z=[1.0, 0, 0, 0, 0, 0])  # still pushing: held
+    assert np.linalg.norm(tcp(session) - held) < 0.01
+    run(session, 1, z=[0, 0, 0, 0, 0, 0])  # let go: armed again
+    assert session.fault is None
+    start = tcp(session)
+    run(session, 6, z=[1.0, 0, 0, 0, 0, 0])
+    assert np.linalg.norm(tcp(session) - start) > 0.003

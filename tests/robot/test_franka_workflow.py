@@ -161,9 +161,13 @@ def test_the_robot_dropping_mid_motion_holds_keeps_the_recording_and_the_server(
         feeding = False
         assert "lost" in session.lost and "\n" not in session.lost
         assert loop.running
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/state", timeout=5) as reply:
-            state = json.loads(reply.read())
-        assert state["lost"] and state["ee"] is None
+
+        def served_state() -> dict:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/state", timeout=5) as reply:
+                return json.loads(reply.read())
+
+        assert wait_until(lambda: served_state()["lost"], 5, period=0.2)  # the page hears of it
+        assert served_state()["ee"] is None
         recorded = load(data)
         assert len(recorded.episodes) == 1 and recorded.episodes[0]["length"] >= 10
     finally:

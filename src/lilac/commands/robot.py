@@ -83,9 +83,15 @@ def move_by(robot, offset: np.ndarray, max_seconds: float = 10.0) -> float:
     return float(np.linalg.norm(goal - robot.tcp_pose()[0]))
 
 
-def _settled_width(robot, timeout: float = 6.0) -> float:
-    """Wait until the fingers stop moving; their width then."""
-    last, still, deadline = robot.gripper_opening(), 0, time.monotonic() + timeout
+def _settled_width(robot, target: float, timeout: float = 8.0) -> float:
+    """Wait until the fingers have moved towards ``target`` (m) and stopped; their width then."""
+    start = robot.gripper_opening()
+    deadline = time.monotonic() + timeout
+    while abs(robot.gripper_opening() - start) < 0.002 and abs(start - target) > 0.002:
+        if time.monotonic() > deadline:
+            return robot.gripper_opening()  # it never moved
+        time.sleep(0.05)
+    last, still = robot.gripper_opening(), 0
     while time.monotonic() < deadline and still < 5:
         time.sleep(0.1)
         width = robot.gripper_opening()
@@ -113,12 +119,13 @@ def check(args: CheckArgs) -> int:
         report["moved_m"] = round(float(np.linalg.norm(robot.tcp_pose()[0] - start)), 4)
         move_by(robot, start - robot.tcp_pose()[0])
         report["returned_m"] = round(float(np.linalg.norm(robot.tcp_pose()[0] - start)), 4)
+        wide = robot.gripper_max_width
         robot.step(np.array([0, 0, 0, 0, 0, 0, -1.0]))
-        opened = _settled_width(robot)
+        opened = _settled_width(robot, wide)
         robot.step(np.array([0, 0, 0, 0, 0, 0, 1.0]))
-        closed = _settled_width(robot)
+        closed = _settled_width(robot, 0.0)
         robot.step(np.array([0, 0, 0, 0, 0, 0, -1.0]))
-        _settled_width(robot)
+        _settled_width(robot, wide)
         report.update(gripper_open_m=round(opened, 4), gripper_closed_m=round(closed, 4))
         report["gripper_ok"] = bool(opened - closed > 0.02)
     except RobotError as exc:

@@ -310,6 +310,10 @@ class FrankaRobot(Robot):
     def gripper_closed(self) -> bool:
         return self._gripper.closed
 
+    @property
+    def gripper_max_width(self) -> float:
+        return self._gripper.max_width
+
     # --- acting --------------------------------------------------------------------------------------
     def step(self, action) -> dict:
         try:
@@ -370,9 +374,11 @@ class FrankaRobot(Robot):
         return f"{what} ({'recovered' if recovered else 'recovery failed: use the robot pendant'})"
 
     def hold(self) -> None:
-        if self._lost or self._robot is None or not (self._moving or self._homing):
+        if self._lost or self._robot is None:
             return
         try:
+            if not (self._moving or self._homing) and self._robot.current_control_signal_type is None:
+                return  # nothing is running: nothing to stop
             self._robot.stop()
         except self._franky.NetworkException as exc:
             raise self._fail(exc) from None
