@@ -44,3 +44,26 @@ def test_randomised_scenes_start_at_rest_without_objects_overlapping(sim):
         assert max(speeds) < 0.05, f"seed {seed}: something still moves after settling"
         for name in ("blue_marker", "red_marker", "yellow_cup", "green_cup", "shelf_book"):
             assert sim.rotation(name)[2, 2] > 0.99, f"seed {seed}: {name} fell over"
+
+
+def test_fixtures_move_with_the_seed_in_physics_and_state(sim):
+    """Fixtures are static bodies: with island sleeping their poses are computed at mj_resetData only,
+    so reset must move them before it (else they silently stay at their nominal place)."""
+    from lilac.world.sim import _FIXTURES
+
+    seen = {}
+    for seed in range(4):
+        sim.reset(seed)
+        for name in _FIXTURES:
+            body = sim.model.body(name).id
+            np.testing.assert_allclose(sim.data.xpos[body], sim.model.body_pos[body], atol=1e-9)
+            geom = int(np.flatnonzero(sim.model.geom_bodyid == body)[0])
+            seen.setdefault(name, []).append(sim.data.geom_xpos[geom][:2].copy())
+    for name, positions in seen.items():
+        assert np.ptp(np.array(positions), axis=0).max() > 1e-3, f"{name} never moves"
+    names = state_names()
+    sim.reset(5)
+    first = sim.state()
+    sim.reset(6)
+    moved = np.abs(sim.state() - first) > 1e-4
+    assert moved[names.index("trash_bin_x")] and moved[names.index("bowl_y")]

@@ -102,10 +102,12 @@ class DeskSim:
         rng = np.random.default_rng(self.seed)
         m, d = self.model, self.data
         m.body_pos[:] = self._nominal_body_pos
-        mujoco.mj_resetData(m, d)
         offsets = {name: rng.uniform(-p.xy_range, p.xy_range, 2) for name, p in _FIXTURES.items()}
         for name, off in offsets.items():
             m.body_pos[m.body(name).id, :2] += off
+        # With island sleeping on, MuJoCo computes the poses of static bodies (the fixtures) in
+        # mj_resetData only, never in mj_forward: so the fixtures move before the reset, not after.
+        mujoco.mj_resetData(m, d)
         self._place_free_objects(rng, offsets)
         self.controller.reset(d)
         mujoco.mj_forward(m, d)
@@ -171,7 +173,9 @@ class DeskSim:
         }
 
     def restore(self, snap: dict) -> None:
-        self.model.body_pos[:] = snap["body_pos"]
+        if not np.array_equal(self.model.body_pos, snap["body_pos"]):  # another scene: re-place its fixtures
+            self.model.body_pos[:] = snap["body_pos"]
+            mujoco.mj_resetData(self.model, self.data)  # static bodies' poses are computed only here
         mujoco.mj_setState(self.model, self.data, snap["physics"], _SNAPSHOT)
         mujoco.mj_forward(self.model, self.data)
         c = self.controller
