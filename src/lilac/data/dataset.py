@@ -28,12 +28,28 @@ def read_info(root: Path) -> dict:
 
 
 def read_tasks(root: Path) -> list[str]:
+    """Every task string in ``task_index`` order, from either layout of ``meta/tasks.parquet``: a
+    ``task`` column (lilac's), or the pandas index LeRobot writes (``__index_level_0__``)."""
     path = Path(root) / "meta" / "tasks.parquet"
     if not path.exists():
         return []
     table = pq.read_table(path)
-    order = np.argsort(table.column("task_index").to_numpy())
-    return [table.column("task").to_pylist()[i] for i in order]
+    name = next((n for n in ("task", "__index_level_0__") if n in table.column_names), None)
+    if name is None or "task_index" not in table.column_names:
+        raise DatasetError(f"{path}: has columns {table.column_names}, expected task_index and task")
+    tasks = table.column(name).to_pylist()
+    return [tasks[i] for i in np.argsort(table.column("task_index").to_numpy(), kind="stable")]
+
+
+def tasks_indexed_by_string(root: Path) -> bool:
+    """Whether pandas reads ``meta/tasks.parquet`` indexed by the task string, as LeRobot v3 needs
+    (lilac's first layout had a plain table: LeRobot then returned task indices as the task)."""
+    metadata = pq.read_schema(Path(root) / "meta" / "tasks.parquet").metadata or {}
+    try:
+        index = json.loads(metadata.get(b"pandas", b"{}")).get("index_columns", [])
+    except json.JSONDecodeError:
+        return False
+    return len(index) == 1 and isinstance(index[0], str)
 
 
 def _read_many(paths: list[Path], root: Path, warn: bool) -> list[tuple[Path, pa.Table]]:
@@ -101,6 +117,14 @@ class Dataset:
     @property
     def state_names(self) -> tuple[str, ...]:
         return tuple(self.info["features"]["observation.state"]["names"])
+
+    @property
+    def cameras(self) -> dict[str, tuple[int, int]]:
+        """Camera streams: name -> (height, width); their MP4s are at ``video_path``."""
+        return schema.cameras_of(self.info)
+
+    def video_path(self, episode: dict, camera: str) -> Path:
+        return self.root / schema.video_path(episode["episode_index"], camera)
 
     def events(self, episode: dict) -> list[dict]:
         return json.loads(episode["events"])

@@ -1,4 +1,9 @@
-"""Check a dataset against the schema and the world, one line per problem."""
+"""Check a dataset against the schema and the world, one line per problem.
+
+A dataset in lilac's first layout (tasks table without the string index, episode rows without
+LeRobot's metadata and stats columns) is valid for lilac, with a warning to run
+``lilac data upgrade DIR`` before handing it to LeRobot.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from lilac.data import schema
-from lilac.data.dataset import read_committed, read_info, read_tasks
+from lilac.data.dataset import read_committed, read_info, read_tasks, tasks_indexed_by_string
 from lilac.data.recorder import DatasetError
 from lilac.data.utterances import KINDS, true_alpha
+from lilac.data.video import count_frames
 
 
 def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
@@ -24,7 +30,10 @@ def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
     except DatasetError as exc:
         return {**report, "problems": [str(exc)], "warnings": []}
     problems += _check_info(info, state_names)
-    tasks = read_tasks(root)
+    try:
+        tasks = read_tasks(root)
+    except (DatasetError, OSError) as exc:
+        tasks, problems = [], [*problems, f"meta/tasks.parquet: unreadable ({exc})"]
     if not tasks:
         problems.append("meta/tasks.parquet: missing or empty")
 
@@ -32,11 +41,16 @@ def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
         warnings.simplefilter("always")
         rows, tables = read_committed(root)
     notes = [str(w.message) for w in caught]
+    if tasks and not tasks_indexed_by_string(root):
+        notes.append(f"meta/tasks.parquet: lilac's first layout (LeRobot would read task indices): {UPGRADE}")
+    if rows and any(c not in rows[0] for c in schema.EPISODE_COLUMNS):
+        notes.append(f"meta/episodes: rows without LeRobot's metadata and stats columns: {UPGRADE}")
+    cameras = schema.cameras_of(info)
 
     expected_start = 0
     for position, row in enumerate(rows):
         where = f"episode {row.get('episode_index')}"
-        missing = [c for c in schema.EPISODE_COLUMNS if c not in row]
+        missing = [c for c in schema.LEGACY_EPISODE_COLUMNS if c not in row]
         if missing:
             problems.append(f"{where}: episode row lacks {', '.join(missing)}")
             continue
@@ -56,6 +70,7 @@ def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
             tables[row["episode_index"]], row, len(state_names), len(tasks), info.get("fps", schema.FPS)
         )
         problems += _check_events(row)
+        problems += _check_videos(root, row, cameras, info.get("fps", schema.FPS))
     report["frames"] = int(sum(r.get("length", 0) for r in rows))
     if rows and info.get("total_episodes") != len(rows):
         notes.append(
@@ -63,6 +78,9 @@ def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
             "(the next writer repairs it)"
         )
     return {**report, "ok": not problems, "problems": problems, "warnings": notes}
+
+
+UPGRADE = "run `lilac data upgrade DIR`"
 
 
 def _check_info(info: dict, state_names: tuple[str, ...]) -> list[str]:
@@ -87,6 +105,35 @@ def _check_info(info: dict, state_names: tuple[str, ...]) -> list[str]:
             f"meta/info.json: state names differ from the world's from position {diff} "
             f"({len(names)} names vs {len(state_names)})"
         )
+    if schema.cameras_of(info) and not info.get("video_path"):
+        out.append("meta/info.json: camera features but no video_path")
+    return out
+
+
+def _check_videos(root: Path, row: dict, cameras: dict, fps: float) -> list[str]:
+    """Each camera's MP4 of the episode: where the row says, starting at 0 s, one frame per frame."""
+    where, out = f"episode {row['episode_index']}", []
+    for camera in cameras:
+        key = schema.video_key(camera)
+        columns = [f"videos/{key}/{c}" for c in schema.VIDEO_COLUMNS]
+        if any(c not in row for c in columns):
+            out.append(f"{where}: episode row lacks the {key} video columns")
+            continue
+        chunk, file, start, end = (row[c] for c in columns)
+        if (chunk, file) != schema.chunk_and_file(row["episode_index"]) or start != 0.0:
+            out.append(f"{where}: {key} is not in its own file from 0 s (chunk {chunk}, file {file}, from {start})")
+        if abs(end - row["length"] / fps) > 1e-6:
+            out.append(f"{where}: {key} to_timestamp {end} is not length / fps = {row['length'] / fps}")
+        path = root / schema.video_path(row["episode_index"], camera)
+        try:
+            frames = count_frames(path) if path.exists() else None
+        except (OSError, RuntimeError) as exc:
+            out.append(f"{where}: {path.relative_to(root)} does not decode ({type(exc).__name__})")
+            continue
+        if frames is None:
+            out.append(f"{where}: {path.relative_to(root)} is missing")
+        elif frames != row["length"]:
+            out.append(f"{where}: {key} has {frames} frames, the episode {row['length']}")
     return out
 
 
