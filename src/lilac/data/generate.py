@@ -7,6 +7,10 @@ directional primitive (constant motion along one end-effector axis) or a referen
 named object). Every episode's action is the end-effector delta actually achieved between
 consecutive frames, whatever was commanded.
 
+Camera streams (``cameras``): each worker renders the scene's cameras offscreen at every frame it
+keeps, from the simulator state the frame records, and encodes them as it goes; the encoded MP4s
+travel back with the episode and are attached to it by the recorder.
+
 Work is split into one job per demo (the demo and the corrections that start from it) and run
 over a process pool; episodes are written by one recorder in a fixed order, so the same seed gives
 byte-identical files whatever the number of workers.
@@ -14,6 +18,7 @@ byte-identical files whatever the number of workers.
 
 from __future__ import annotations
 
+import functools
 import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -21,8 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lilac.data.recorder import Recorder
+from lilac.data import schema
+from lilac.data.card import write_card
+from lilac.data.recorder import Recorder, atomic_write_bytes
 from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS, Primitive, Referent
+from lilac.data.video import EncodedVideo, EpisodeVideo
 from lilac.world.controller import GRIPPER_CLOSED
 from lilac.world.rotations import rotvec_between
 from lilac.world.tasks import TASKS
@@ -51,6 +59,21 @@ class GenerateConfig:
     """Radians per tick of a rotating correction."""
     workers: int = 0
     """Worker processes (0: one per core)."""
+    cameras: tuple[str, ...] = ()
+    """Camera streams to record as video features, e.g. front,wrist (also overview, behind, side)."""
+    camera_width: int = 320
+    """Width of every camera frame, pixels (even)."""
+    camera_height: int = 240
+    """Height of every camera frame, pixels (even)."""
+
+    def __post_init__(self):
+        # ``--cameras front,wrist`` and ``--cameras front wrist`` alike
+        names = tuple(name.strip() for part in self.cameras for name in part.split(",") if name.strip())
+        object.__setattr__(self, "cameras", names)
+
+    @property
+    def camera_spec(self) -> dict[str, tuple[int, int]]:
+        return {name: (self.camera_height, self.camera_width) for name in self.cameras}
 
 
 @dataclass
@@ -65,6 +88,7 @@ class Segment:
     actions: list[np.ndarray] = field(default_factory=list)
     event: dict | None = None  # {"utterance", "kind"} for corrections
     origin: dict | None = None
+    videos: dict[str, EncodedVideo] = field(default_factory=dict)  # camera -> the episode's stream
 
 
 def _seed(*parts: int) -> int:
@@ -80,15 +104,18 @@ def achieved_action(before: tuple, after: tuple, grip_before: float, grip_after:
 
 
 class _Taker:
-    """Steps the sim and turns consecutive poses into achieved deltas, dropping pauses."""
+    """Steps the sim and turns consecutive poses into achieved deltas, dropping pauses; with a
+    camera rig, renders each kept frame's images from the state it records and encodes them."""
 
-    def __init__(self, sim, segment: Segment):
-        self.sim, self.segment = sim, segment
+    def __init__(self, sim, segment: Segment, rig=None):
+        self.sim, self.segment, self.rig = sim, segment, rig
         self._last_grip = sim.controller.grip_target
+        self._encoders: dict[str, EpisodeVideo] = {}
 
     def step(self, action: np.ndarray) -> None:
         sim = self.sim
         state = sim.state()
+        images = self.rig.capture() if self.rig else {}
         before = sim.tcp_pose()
         sim.step(action)
         recorded = achieved_action(before, sim.tcp_pose(), self._last_grip, sim.controller.grip_target)
@@ -97,6 +124,30 @@ class _Taker:
         if moved or recorded[6] != 0.0:
             self.segment.states.append(state)
             self.segment.actions.append(recorded)
+            for name, image in images.items():
+                if name not in self._encoders:
+                    self._encoders[name] = EpisodeVideo(*image.shape[:2], fps=schema.FPS)
+                self._encoders[name].add(image)
+
+    def keep(self) -> Segment:
+        """The segment, its streams encoded."""
+        self.segment.videos = {name: encoder.finish() for name, encoder in self._encoders.items()}
+        self._encoders = {}
+        return self.segment
+
+    def drop(self) -> None:
+        for encoder in self._encoders.values():
+            encoder.abort()
+        self._encoders = {}
+
+
+@functools.cache
+def _process_rig(cameras: tuple[str, ...], height: int, width: int):
+    """One camera rig per worker process and camera set, on the process's sim."""
+    from lilac.data.cameras import CameraRig
+    from lilac.world.sim import process_sim
+
+    return CameraRig(process_sim(), {name: (height, width) for name in cameras}) if cameras else None
 
 
 def _correction_action(sim, what: Primitive | Referent, config: GenerateConfig, pace: float) -> np.ndarray:
@@ -136,17 +187,19 @@ def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], 
     phrasings = list(rng.choice(INSTRUCTIONS[task], size=config.instructions_per_demo, replace=False))
     demo = Segment("demo", task, scene, phrasings, origin={"task": task, "demo": demo_id})
     sim = process_sim()
+    rig = _process_rig(tuple(config.cameras), config.camera_height, config.camera_width)
     sim.reset(scene)
     expert = make_expert(task, seed=_seed(config.seed, 3, demo_id))
-    tracker, taker, snapshots = SubtaskTracker(task), _Taker(sim, demo), []
+    tracker, taker, snapshots = SubtaskTracker(task), _Taker(sim, demo, rig), []
     for _ in range(int(config.max_demo_seconds * 10)):
         snapshots.append(sim.snapshot())
         taker.step(expert.act(sim))
         if tracker.update(sim)["complete"]:
             break
     else:
+        taker.drop()
         return [], f"{task} demo {repeat} (scene {scene}) did not complete in {config.max_demo_seconds} s"
-    segments = [demo]
+    segments = [taker.keep()]
     lo, hi = (int(s * 10) for s in config.correction_seconds)
     for kind, which, r in _corrections_for(demo_id, n_demos, config):
         what = PRIMITIVES[which] if kind == "directional" else REFERENTS[which]
@@ -161,11 +214,13 @@ def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], 
             event={"utterance": utterance, "kind": kind},
             origin={"task": task, "demo": demo_id, "tick": start, "correction": what.name, "repeat": r},
         )
-        seg_taker, pace = _Taker(sim, seg), float(rng.uniform(0.7, 1.1))
+        seg_taker, pace = _Taker(sim, seg, rig), float(rng.uniform(0.7, 1.1))
         for _ in range(int(rng.integers(lo, hi + 1))):
             seg_taker.step(_correction_action(sim, what, config, pace))
         if len(seg.states) >= 5:  # a correction pushed against a limit the whole time is no demonstration
-            segments.append(seg)
+            segments.append(seg_taker.keep())
+        else:
+            seg_taker.drop()
     return segments, None
 
 
@@ -173,9 +228,13 @@ def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
     """Write the dataset to ``out`` (new, or empty); returns a summary. ``progress(n)`` per job."""
     import os
 
-    from lilac.world.sim import state_names
+    from lilac.world.sim import process_sim, state_names
 
     out = Path(out)
+    if config.cameras:  # fail before any work; no renderer here (workers fork after this)
+        from lilac.data.cameras import check_cameras
+
+        check_cameras(process_sim(), config.camera_spec)
     jobs = [(config, t, r) for t in range(len(TASKS)) for r in range(config.demos_per_task)]
     workers = config.workers or os.cpu_count() or 1
     summary = {"demos": 0, "corrections": {"directional": 0, "referential": 0}, "frames": 0, "failed": []}
@@ -194,10 +253,12 @@ def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
     else:
         with ProcessPoolExecutor(workers) as pool:
             collect(pool.map(run_demo_job, jobs))
-    with Recorder.open(out, state_names()) as rec:
+    with Recorder.open(out, state_names(), cameras=config.camera_spec) as rec:
         # Demos first, then corrections: episode indices do not depend on which worker was faster.
         for seg in sorted(ordered, key=lambda s: s.source != "demo"):
             rec.begin_episode(seg.source, seg.instructions[0], seg.scene_seed, seg.instructions, origin=seg.origin)
+            for camera, video in seg.videos.items():
+                rec.attach_video(camera, video)
             for state, action in zip(seg.states, seg.actions, strict=True):
                 rec.add_frame(state, action)
             if seg.event:
@@ -207,5 +268,6 @@ def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
                 summary["demos"] += 1
             rec.end_episode()
             summary["frames"] += len(seg.states)
-    (out / "meta" / "generate_config.json").write_text(json.dumps(asdict(config), indent=2))
+    atomic_write_bytes(out / "meta" / "generate_config.json", json.dumps(asdict(config), indent=2).encode())
+    write_card(out, json.loads((out / "meta" / "info.json").read_text()))
     return summary

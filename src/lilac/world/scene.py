@@ -41,7 +41,13 @@ CAMERAS = {
     "overview": ((1.35, 0.1, 1.3), (0.55, 0.0, 0.05), 55),  # across the desk, facing the robot
     "behind": ((-0.45, 0.35, 1.05), (0.6, -0.05, 0.05), 60),  # over the robot's shoulder
     "side": ((0.6, -1.25, 0.6), (0.6, 0.0, 0.1), 55),
+    # A policy camera: across the far edge of the desk, closer than the overview, the workspace filling the frame.
+    "front": ((1.3, 0.0, 0.95), (0.6, 0.0, 0.0), 52),
 }
+# A camera on the hand (a wrist-mounted RGB camera, as on most Panda setups): in the hand's frame,
+# beside the fingers' plane, looking down the approach axis past the fingertips. The hand's +z
+# points out through the fingers (TCP at z = 0.1034); the fingers slide along its y.
+WRIST_CAMERA = ((0.08, 0.0, 0.05), (0.0, 0.0, 0.2), 75)
 
 
 def _camera_xml(name: str, pos, target, fovy: float) -> str:
@@ -51,6 +57,17 @@ def _camera_xml(name: str, pos, target, fovy: float) -> str:
     up = np.cross(right, forward)
     xyaxes = " ".join(f"{v:.4f}" for v in (*right, *up))
     return f'<camera name="{name}" pos="{pos[0]} {pos[1]} {pos[2]}" xyaxes="{xyaxes}" fovy="{fovy}"/>'
+
+
+def _look_at_quat(pos, target, right_hint) -> np.ndarray:
+    """Orientation of a MuJoCo camera (it looks along its -z) at ``pos`` facing ``target``, with
+    its image x axis as close to ``right_hint`` as possible (all in the parent body's frame)."""
+    back = np.subtract(pos, target) / np.linalg.norm(np.subtract(pos, target))
+    right = np.asarray(right_hint, float) - np.dot(right_hint, back) * back
+    right /= np.linalg.norm(right)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([right, np.cross(back, right), back]).reshape(-1))
+    return quat
 
 
 GRIPPER_STIFFNESS = 3000.0  # N/m of the gripper servo on the fingers' mean opening
@@ -74,6 +91,8 @@ def _add_panda(spec):
     # the real hand does on an arm that gives a little.
     for eq in list(panda.equalities):
         panda.delete(eq)
+    pos, target, fovy = WRIST_CAMERA
+    panda.body("hand").add_camera(name="wrist", pos=pos, quat=_look_at_quat(pos, target, (0, 1, 0)), fovy=fovy)
     spec.frame("robot_mount").attach_body(panda.body("base"), "panda/", "")
     spec.add_exclude(bodyname1="pedestal", bodyname2="panda/link0")
     spec.add_exclude(bodyname1="pedestal", bodyname2="panda/link1")
