@@ -30,6 +30,8 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("data", "generate"): (data_commands.GenerateArgs, data_commands.run_generate),
     ("data", "validate"): (data_commands.ValidateArgs, data_commands.run_validate),
     ("data", "info"): (data_commands.InfoArgs, data_commands.run_info),
+    ("data", "view"): (data_commands.ViewArgs, data_commands.run_view),
+    ("data", "upgrade"): (data_commands.UpgradeArgs, data_commands.run_upgrade),
     ("language", "label"): (language_commands.LabelArgs, language_commands.run_label),
     ("language", "match"): (language_commands.MatchArgs, language_commands.run_match),
     ("language", "eval"): (language_commands.EvalArgs, language_commands.run_eval),

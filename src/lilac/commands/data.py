@@ -1,4 +1,5 @@
-"""``lilac data generate | validate | info``: build, check and describe datasets."""
+"""``lilac data generate | validate | info | view | upgrade``: build, check, describe, look at and
+upgrade datasets."""
 
 from __future__ import annotations
 
@@ -21,6 +22,28 @@ class GenerateArgs:
     config: Annotated[GenerateConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=GenerateConfig)
     json: bool = False
     """Print the summary as JSON."""
+
+
+@dataclass
+class ViewArgs:
+    """Write one episode as a self-contained HTML page: utterances, events, actions, state, videos."""
+
+    root: Annotated[Path, tyro.conf.Positional]
+    """Dataset directory."""
+    episode: int = 0
+    """Episode index."""
+    out: Path | None = None
+    """Where to write the page (default: DIR/meta/view/episode-NNNNNN.html)."""
+
+
+@dataclass
+class UpgradeArgs:
+    """Bring a dataset of lilac's first layout to the current one (LeRobot v3 tasks, episode stats), in place."""
+
+    root: Annotated[Path, tyro.conf.Positional]
+    """Dataset directory."""
+    json: bool = False
+    """Print what changed as JSON."""
 
 
 @dataclass
@@ -99,4 +122,27 @@ def run_info(args: InfoArgs) -> int:
             print(f"  {task:<14} " + ", ".join(f"{v} {k}" for k, v in row.items()))
         print("  utterances per kind: " + ", ".join(f"{k} {v}" for k, v in report["utterances_per_kind"].items()))
         print(f"  end-effector paths: {report['plot']}")
+    return 0
+
+
+def run_view(args: ViewArgs) -> int:
+    from lilac.data.view import write_view
+
+    if not args.root.exists():
+        raise FileNotFoundError(f"{args.root}: no such directory")
+    print(f"wrote {write_view(args.root, args.episode, args.out)}")
+    return 0
+
+
+def run_upgrade(args: UpgradeArgs) -> int:
+    from lilac.data.upgrade import upgrade
+
+    if not args.root.exists():
+        raise FileNotFoundError(f"{args.root}: no such directory")
+    changed = upgrade(args.root)
+    if args.json:
+        print(json.dumps(changed))
+    else:
+        done = [k if v is True else f"{k} ({v})" for k, v in changed.items() if v]
+        print(f"upgraded {args.root}: " + (", ".join(done) if done else "already current, nothing changed"))
     return 0
