@@ -1,8 +1,9 @@
-"""Time to generate the default dataset (50 demos + correction segments) and to load it.
+"""Time to generate the default dataset (50 demos + correction segments) and to load it; with
+``--cameras``, also the camera streams' cost (frames per second of generation, video megabytes).
 
 Prints one JSON object.
 
-    .venv/bin/python benchmarks/data_bench.py [--workers 0]
+    .venv/bin/python benchmarks/data_bench.py [--workers 0] [--cameras front,wrist] [--demos-per-task 10]
 """
 
 from __future__ import annotations
@@ -22,11 +23,20 @@ from lilac.data.generate import GenerateConfig, generate
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=0, help="worker processes (0: one per core)")
+    parser.add_argument("--cameras", default="", help="camera streams, e.g. front,wrist (default: none)")
+    parser.add_argument("--demos-per-task", type=int, default=10)
+    parser.add_argument("--segments-per-correction", type=int, default=10)
     args = parser.parse_args()
+    config = GenerateConfig(
+        demos_per_task=args.demos_per_task,
+        segments_per_correction=args.segments_per_correction,
+        workers=args.workers,
+        cameras=(args.cameras,) if args.cameras else (),
+    )
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) / "default"
         start = time.perf_counter()
-        summary = generate(root, GenerateConfig(workers=args.workers))
+        summary = generate(root, config)
         generate_s = time.perf_counter() - start
         loads = []
         for _ in range(5):
@@ -34,6 +44,7 @@ def main() -> None:
             data = load(root)
             loads.append(time.perf_counter() - start)
         size = sum(p.stat().st_size for p in root.rglob("*") if p.is_file())
+        video = sum(p.stat().st_size for p in root.rglob("*.mp4"))
     print(
         json.dumps(
             {
@@ -43,6 +54,10 @@ def main() -> None:
                 "robot_seconds": round(summary["frames"] / 10, 1),
                 "load_seconds_median": round(float(np.median(loads)), 3),
                 "megabytes": round(size / 1e6, 2),
+                "cameras": list(config.cameras),
+                "camera_size": [config.camera_height, config.camera_width],
+                "video_megabytes": round(video / 1e6, 2),
+                "frames_per_second": round(summary["frames"] / generate_s, 1),
                 "failed": summary["failed"],
             }
         )

@@ -9,21 +9,11 @@ import pytest
 from lilac.data import schema
 from lilac.data.cameras import CameraRig
 from lilac.data.dataset import load
-from lilac.data.generate import GenerateConfig, generate
 from lilac.data.recorder import DatasetError, Recorder
 from lilac.data.validate import validate
 from lilac.data.video import encode, read_frames
 from lilac.world.sim import state_names
-
-SIZE = (48, 64)  # height, width: small, so rendering is quick
-
-
-@pytest.fixture(scope="module")
-def camera_dataset(tmp_path_factory):
-    """Five demos with a wrist camera (rendering is the slow part: ~30 ms a frame on llvmpipe)."""
-    root = tmp_path_factory.mktemp("cams") / "ds"
-    generate(root, GenerateConfig(1, 0, seed=5, workers=2, cameras=("wrist",), camera_height=48, camera_width=64))
-    return root
+from tests.data.conftest import SIZE
 
 
 def test_generated_videos_are_lerobot_video_features_and_decode(camera_dataset):

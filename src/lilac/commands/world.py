@@ -43,7 +43,7 @@ class RenderArgs:
     width: int = 320
     height: int = 240
     camera: str = "overview"
-    """A camera of the scene: overview, behind or side."""
+    """A camera of the scene: overview, behind, side, front, or panda/wrist (on the hand)."""
 
 
 def _episode(job: tuple[str, int]) -> EpisodeResult:

@@ -48,9 +48,10 @@ class CameraRig:
             name: DeskRenderer(sim, self.spec[name][1], self.spec[name][0], camera) for name, camera in resolved.items()
         }
 
-    def capture(self) -> dict[str, np.ndarray]:
-        """An RGB frame per camera of the sim's current state."""
-        return {name: renderer.frame() for name, renderer in self._renderers.items()}
+    def capture(self, data=None) -> dict[str, np.ndarray]:
+        """An RGB frame per camera of the sim's current state, or of ``data`` (an ``MjData`` of the
+        same model, e.g. a copy taken in a control loop to render elsewhere)."""
+        return {name: renderer.frame(data) for name, renderer in self._renderers.items()}
 
     def close(self) -> None:
         for renderer in self._renderers.values():
