@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import functools
 import json
+import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -251,7 +252,10 @@ def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
     if workers == 1:
         collect(map(run_demo_job, jobs))
     else:
-        with ProcessPoolExecutor(workers) as pool:
+        # A forked worker inherits any OpenGL context of its parent (a program that rendered before)
+        # and then hangs creating its own: workers that render start from a fresh interpreter.
+        context = multiprocessing.get_context("spawn") if config.cameras else None
+        with ProcessPoolExecutor(workers, mp_context=context) as pool:
             collect(pool.map(run_demo_job, jobs))
     with Recorder.open(out, state_names(), cameras=config.camera_spec) as rec:
         # Demos first, then corrections: episode indices do not depend on which worker was faster.
