@@ -70,3 +70,18 @@ def test_teleop_recordings_train_each_frame_under_its_words(teleop, tmp_path):
     samples = build_samples(data, index, history=1)
     assert samples.utterances.tolist() == [0] * 5 + [1] * 4 + [0] * 3
     assert data.actions[5:9, 1].min() > 0.005 and data.actions[:5, 0].min() > 0.005  # achieved, per frame
+
+
+def test_record_mode_films_the_desk_with_its_cameras(teleop, tmp_path):
+    from lilac.data.video import read_frames
+
+    teleop.start_recording(tmp_path / "rec", cameras={"front": (64, 96), "wrist": (64, 96)})
+    teleop.say("wave the hand about")
+    push(teleop, [0.5, 0.5, 0, 0, 0, 0], 6)
+    assert teleop.stop_recording() == 0
+    data = load(tmp_path / "rec")
+    row = data.episodes[0]
+    for camera in ("front", "wrist"):
+        frames = read_frames(data.video_path(row, camera))
+        assert frames.shape == (row["length"], 64, 96, 3) and frames.std() > 5  # a picture, one per frame
+    assert validate(tmp_path / "rec", state_names())["ok"]

@@ -14,8 +14,10 @@ from lilac.data.generate import achieved_action
 
 
 class Recording:
-    def __init__(self, recorder):
+    def __init__(self, recorder, sim=None):
+        """``sim``: the simulated scene whose cameras a recorder with camera streams films."""
         self.recorder = recorder
+        self._sim, self._rig = sim, None
         self._open = False
         self.begin()
 
@@ -25,7 +27,7 @@ class Recording:
         self.open_corrections: list[tuple[str, str, int]] = []  # (utterance, kind, start frame)
         self.frames = 0
         self._open = False
-        self._pending: tuple | None = None  # (state, pose, gripper closed, utterance) of the last tick
+        self._pending: tuple | None = None  # (state, pose, gripper closed, utterance, images) of the last tick
 
     def frame(self, session, state, pose, closed: bool) -> None:
         """The robot's state before this tick's step (the frame's achieved action follows next tick)."""
@@ -36,16 +38,35 @@ class Recording:
         if not self._open:
             self.recorder.begin_episode("recorded", policy.instruction.text, session.seed)
             self._open = True
-        self._pending = (state, pose, closed, policy.current.text)
+        self._pending = (state, pose, closed, policy.current.text, self._capture())
         self.z.append([round(float(v), 4) for v in session.applied_z])
 
     def _flush(self, pose, closed: bool) -> None:
         if self._pending is None:
             return
-        state, before, closed_before, utterance = self._pending
+        state, before, closed_before, utterance, images = self._pending
         self._pending = None
-        self.recorder.add_frame(state, achieved_action(before, pose, closed_before, closed), utterance=utterance)
+        action = achieved_action(before, pose, closed_before, closed)
+        self.recorder.add_frame(state, action, utterance=utterance, images=images)
         self.frames += 1
+
+    def _capture(self) -> dict | None:
+        """The frame's images, rendered from the scene as it is before the step (None without cameras).
+
+        The renderers are made on the first frame, on the control thread that then renders with
+        them (an OpenGL context belongs to the thread that made it)."""
+        if not self.recorder.cameras:
+            return None
+        if self._rig is None:
+            from lilac.data.cameras import CameraRig
+
+            self._rig = CameraRig(self._sim, self.recorder.cameras)
+        return self._rig.capture()
+
+    def close(self) -> None:
+        if self._rig is not None:
+            self._rig.close()
+            self._rig = None
 
     def language(self, match, policy) -> None:
         at = self.frames + (self._pending is not None)  # the frame the next tick writes

@@ -167,22 +167,31 @@ class Session:
             if self._recording:
                 self._recording.begin()
 
-    def start_recording(self, root: str | Path) -> None:
+    def start_recording(self, root: str | Path, cameras: dict[str, tuple[int, int]] | None = None) -> None:
+        """Record mode into dataset ``root``; ``cameras``: name -> (height, width) streams of a new
+        dataset (a simulated desk's cameras; an existing dataset keeps its own)."""
         from lilac.data.recorder import Recorder
 
+        sim = getattr(self.robot, "sim", None)  # only a simulated robot has cameras to film with
         with self.lock:
             if self._recording is None:
-                recorder = Recorder.open(root, self.robot.state_names, robot_type=self.robot.robot_type)
-                self._recording = Recording(recorder)
+                robot = self.robot
+                recorder = Recorder.open(root, robot.state_names, cameras=cameras, robot_type=robot.robot_type)
+                if recorder.cameras and sim is None:
+                    raise SessionError(f"camera streams need a simulated desk; the {robot.name} robot has none")
+                self._recording = Recording(recorder, sim)
                 # Corrections already in force are events from the recording's first frame.
                 self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
 
     def stop_recording(self) -> int | None:
         """End record mode; returns the index of the episode committed, if any."""
         with self.lock:
-            episode = self._end_recording()
-            self._recording = None
-            return episode
+            try:
+                return self._end_recording()
+            finally:
+                if self._recording:
+                    self._recording.close()
+                self._recording = None
 
     def _end_recording(self) -> int | None:
         """Commit the open recorded episode, if any (record mode stays on)."""
