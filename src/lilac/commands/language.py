@@ -44,12 +44,17 @@ class MatchArgs:
 
 @dataclass
 class EvalArgs:
-    """Labeler accuracy (training and held-out), retrieval accuracy, false accepts, threshold sweep."""
+    """Retrieval, alpha, dialogue acts and false accepts (chatter, out-of-scene) on the tune and test
+    splits, with the threshold sweep."""
 
     data: Path = Path("out/data")
     """Dataset whose utterances are the exemplars."""
+    split: Literal["tune", "test", "both"] = "both"
+    """Which held-out split to report (the test split is never tuned on)."""
+    threshold: float | None = None
+    """Refuse below this score (default: the calibrated one)."""
     json: bool = False
-    """Print one JSON object."""
+    """Print one JSON object instead of text."""
 
 
 def _encoder():
@@ -61,20 +66,24 @@ def _encoder():
 def _index(data_dir: Path, encoder, threshold: float | None = None):
     from lilac.data.dataset import load
     from lilac.language.retrieval import DEFAULT_THRESHOLD, ExemplarIndex, exemplars_from_dataset
+    from lilac.world.vocabulary import desk_objects
 
     if not data_dir.exists():
         raise FileNotFoundError(f"{data_dir}: no such dataset (make one with `lilac data generate`)")
     exemplars = exemplars_from_dataset(load(data_dir))
     if not exemplars:
         raise ValueError(f"{data_dir}: the dataset has no utterances")
-    return ExemplarIndex.build(exemplars, encoder, DEFAULT_THRESHOLD if threshold is None else threshold)
+    chosen = DEFAULT_THRESHOLD if threshold is None else threshold
+    return ExemplarIndex.build(exemplars, encoder, chosen, objects=desk_objects())
 
 
 def _labeler(args: LabelArgs, encoder):
     from lilac.language import gating
 
     if args.backend == "offline":
-        return gating.OfflineLabeler(encoder)
+        from lilac.world.vocabulary import desk_objects
+
+        return gating.OfflineLabeler(encoder, desk_objects())
     if args.backend == "llm":
         return gating.LLMLabeler(args.base_url, model=args.model)
     if args.data is None:
@@ -142,27 +151,58 @@ def run_match(args: MatchArgs) -> int:
 
 
 def run_eval(args: EvalArgs) -> int:
-    from lilac.data.utterances import training_utterances
-    from lilac.language.evaluate import calibrate, held_out, labeler_accuracy, retrieval
+    from lilac.language.evaluate import evaluate
     from lilac.language.gating import OfflineLabeler
+    from lilac.world.vocabulary import desk_objects
 
     encoder = _encoder()
-    index = _index(args.data, encoder)
-    labeler = OfflineLabeler(encoder)
-    train_acc, train_wrong = labeler_accuracy(labeler, training_utterances())
-    held_acc, held_wrong = labeler_accuracy(labeler, [(t, k) for t, k, _ in held_out()])
-    report = {
-        "exemplars": len(index.exemplars),
-        "threshold": index.threshold,
-        "alpha_accuracy_training": round(train_acc, 4),
-        "alpha_accuracy_held_out": round(held_acc, 4),
-        "alpha_mistakes": train_wrong + held_wrong,
-        **retrieval(index),
-        "calibration": calibrate(index),
-    }
+    index = _index(args.data, encoder, args.threshold)
+    labeler = OfflineLabeler(encoder, desk_objects())
+    splits = ("tune", "test") if args.split == "both" else (args.split,)
+    report = {"exemplars": len(index.exemplars), "threshold": index.threshold}
+    report.update({split: evaluate(index, labeler, split) for split in splits})
     if args.json:
         print(json.dumps(report))
     else:
-        for key, value in report.items():
-            print(f"{key}: {value}")
+        print(_eval_text(report, splits))
     return 0
+
+
+_HEADLINES = (
+    ("retrieval_accuracy", "in-scene retrieval"),
+    ("alpha_accuracy", "alpha"),
+    ("act_accuracy", "dialogue acts"),
+    ("out_of_scene_false_accepts", "out-of-scene false accepts"),
+    ("unrelated_false_accepts", "chatter false accepts"),
+)
+
+
+def _eval_text(report: dict, splits: tuple[str, ...]) -> str:
+    lines = [f"{report['exemplars']} exemplars, threshold {report['threshold']:.2f}", ""]
+    lines.append(f"{'':30}" + "".join(f"{s:>10}" for s in splits))
+    for key, label in _HEADLINES:
+        lines.append(f"{label:30}" + "".join(f"{100 * report[s][key]:9.1f}%" for s in splits))
+    sizes = ", ".join(
+        f"{s}: {report[s]['in_scene']} in-scene, {report[s]['acts']} acts, "
+        f"{report[s]['out_of_scene']} out-of-scene, {report[s]['unrelated']} chatter"
+        for s in splits
+    )
+    lines += [f"({sizes})", ""]
+    for s in splits:
+        r = report[s]
+        lines.append(f"threshold sweep ({s}): threshold, retrieval, acts, out-of-scene / chatter accepted")
+        for row in r["sweep"]:
+            lines.append(
+                f"  {row['threshold']:.2f}  {100 * row['retrieval_accuracy']:5.1f}%  {100 * row['act_accuracy']:5.1f}%  "
+                f"{100 * row['out_of_scene_false_accepts']:5.1f}% / {100 * row['unrelated_false_accepts']:4.1f}%"
+            )
+        lines.append(f"misses ({s}):")
+        lines += [
+            f"  {m['text']!r}: expected {m['expected']}, got {m['got'] or m['act']} {m['why']}"
+            for m in r["retrieval_misses"]
+        ]
+        lines += [f"  act {m['text']!r}: expected {m['expected']}, got {m['got']}" for m in r["act_misses"]]
+        lines += [f"  out-of-scene accepted {m['text']!r} as {m['as']!r}" for m in r["out_of_scene_accepted"]]
+        lines += [f"  chatter accepted {t!r}" for t in r["false_accepts"]]
+        lines.append("")
+    return "\n".join(lines)

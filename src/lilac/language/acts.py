@@ -7,26 +7,35 @@ The paper treats every utterance on its own, so "no, the other way" or "undo tha
 |-------------|-----------------------------------------------------------------|----------------------------------|
 | instruction | replace the whole stack with a new task                         | "open the drawer"                |
 | correction  | push onto the stack                                             | "a bit to the left"              |
-| undo        | pop the latest correction                                       | "undo that", "never mind"        |
+| undo        | pop the latest correction (the pop button, said)                | "undo that", "pop it"            |
 | reverse     | replace the latest directional correction by its opposite       | "no, the other way"              |
 | restart     | pop every correction, back to the instruction                   | "start over"                     |
 | stop        | hold the robot still (z = 0) until the next utterance           | "stop", "freeze"                 |
 
-Undo, reverse, restart and stop are recognised by phrase patterns (a closed, documented list:
-they are the runtime's own vocabulary); everything else is an instruction or a correction,
-decided by the kind of the exemplar it is matched to.
+Two ways in, however the act is phrased: a short list of phrase patterns (exact, instant), then
+a nearest-example vote over sentence embeddings of the tune split's act phrasings
+(``lilac.data.heldout``): the utterance is an act when its nearest act example is at least
+``MIN_SIMILARITY`` close and closer, by ``MARGIN``, than every instruction or correction exemplar,
+and it names no direction and no scene object ("go back a bit" is a correction). Everything else is
+an instruction or a correction, decided by the kind of the exemplar it is matched to.
 """
 
 from __future__ import annotations
 
 import re
 
-ACTS = ("instruction", "correction", "undo", "reverse", "restart", "stop")
+import numpy as np
+
+from lilac.data.heldout import ACT_NAMES, act_phrasings
+
+ACTS = ("instruction", "correction", *ACT_NAMES)
+MIN_SIMILARITY = 0.45  # chosen on the tune split, leave-one-out (docs/language.md)
+MARGIN = -0.05
 
 _PATTERNS = {
     "undo": "|".join([
         r"undo( that| it| this| the last one)?", r"never ?mind", r"cancel( that)?", r"scratch that",
-        r"forget (that|it)", r"take (that|it) back", r"not that one", r"go back to before",
+        r"forget (that|it)", r"take (that|it) back", r"not that one", r"go back to before", r"pop( it| that)?",
     ]),
     "reverse": "|".join([
         r"(the )?other way( round| around)?", r"(the )?opposite( way| direction)?", r"reverse( it| that)?",
@@ -43,15 +52,41 @@ _COMPILED = {act: re.compile(rf"^{_FILLER}({body}){_FILLER}$", re.IGNORECASE) fo
 
 
 def control_act(text: str) -> str | None:
-    """undo / reverse / restart / stop when the utterance is one of those, else None."""
+    """undo / reverse / restart / stop when the utterance is one of the patterns, else None."""
     for act, pattern in _COMPILED.items():
         if pattern.match(text.strip()):
             return act
     return None
 
 
+class ActClassifier:
+    """The embedding path: the nearest of the tune split's act phrasings, when it is near enough."""
+
+    def __init__(self, encoder, examples: tuple[tuple[str, str], ...] | None = None):
+        self.examples = tuple(examples if examples is not None else act_phrasings("tune"))
+        self.acts = np.array([act for _, act in self.examples])
+        self.vectors = encoder.encode([text for text, _ in self.examples])
+
+    def without(self, text: str) -> ActClassifier:
+        """The same classifier without one example (leave-one-out scoring of the tune split)."""
+        keep = [i for i, (t, _) in enumerate(self.examples) if t != text]
+        other = object.__new__(ActClassifier)
+        other.examples = tuple(self.examples[i] for i in keep)
+        other.acts, other.vectors = self.acts[keep], self.vectors[keep]
+        return other
+
+    def classify(self, vector: np.ndarray, best_exemplar: float, grounded: bool) -> tuple[str | None, float]:
+        """(act or None, similarity of the nearest act example)."""
+        sims = self.vectors @ vector
+        best = int(np.argmax(sims))
+        similarity = float(sims[best])
+        if grounded or similarity < MIN_SIMILARITY or similarity < best_exemplar + MARGIN:
+            return None, similarity
+        return str(self.acts[best]), similarity
+
+
 def act_of(text: str, exemplar_kind: str | None) -> str:
-    """The act of an utterance, given the kind of the exemplar retrieval matched it to (if any)."""
+    """The act of an utterance by pattern, else from the kind of the exemplar it matched (if any)."""
     act = control_act(text)
     if act:
         return act

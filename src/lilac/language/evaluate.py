@@ -1,61 +1,21 @@
-"""``lilac language eval``: labeler accuracy, retrieval accuracy, false accepts, threshold calibration."""
+"""``lilac language eval``: every language measurement, per split, and the threshold sweep.
+
+For a split (``tune`` or ``test``, ``lilac.data.heldout``): in-scene retrieval (the paraphrase
+reaches an exemplar of its meaning; "the other cup" is said after its context), alpha accuracy,
+dialogue acts (leave-one-out: an act phrasing is never its own example), false accepts on chatter and on the out-of-scene set (and whether each refusal
+names the missing thing), and the sweep: the same numbers at other thresholds.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from lilac.data.utterances import HELD_OUT, true_alpha
-from lilac.language.retrieval import ExemplarIndex
+from lilac.data.heldout import act_phrasings, paraphrases, unrelated
+from lilac.data.out_of_scene import out_of_scene
+from lilac.data.utterances import true_alpha
+from lilac.language.retrieval import ExemplarIndex, Match
 
-# Sentences that mean nothing to this robot, for the false-accept rate and the threshold: chatter,
-# requests it cannot do, other languages written in Latin letters, keyboard noise.
-UNRELATED: tuple[str, ...] = (
-    "what's the weather like tomorrow",
-    "I had pasta for lunch",
-    "play some jazz music",
-    "how old are you",
-    "tell me a joke",
-    "the meeting is at three",
-    "call my mother",
-    "what time is it",
-    "I love this song",
-    "book a table for two",
-    "my cat is sleeping",
-    "send an email to the team",
-    "turn on the television",
-    "how tall is mount everest",
-    "let's go to the beach",
-    "the stock market fell today",
-    "sing happy birthday",
-    "translate this into german",
-    "recommend a good movie",
-    "I need a haircut",
-    "where is the train station",
-    "bake a chocolate cake",
-    "feed the dog",
-    "vacuum the living room",
-    "drive me to the airport",
-    "what is the capital of peru",
-    "buy milk and eggs",
-    "my phone battery is dead",
-    "good morning",
-    "thanks a lot",
-    "ouvre la fenêtre s'il te plaît",
-    "dónde está el baño",
-    "ich habe hunger",
-    "asdf qwer zxcv",
-    "lorem ipsum dolor sit amet",
-    "blah blah blah",
-    "hmm",
-    "the quick brown fox",
-    "solve this equation for x",
-    "paint the fence white",
-)
-
-
-def held_out() -> list[tuple[str, str, str]]:
-    """(text, kind, meaning) of every held-out paraphrase."""
-    return [(text, kind, meaning) for kind, items in HELD_OUT.items() for text, meaning in items]
+SWEEP = (0.40, 0.45, 0.50, 0.52, 0.55, 0.60, 0.65)
 
 
 def labeler_accuracy(labeler, items: list[tuple[str, str]]) -> tuple[float, list[dict]]:
@@ -65,45 +25,91 @@ def labeler_accuracy(labeler, items: list[tuple[str, str]]) -> tuple[float, list
     return 1.0 - len(wrong) / max(len(items), 1), wrong
 
 
-def retrieval(index: ExemplarIndex) -> dict:
-    """Held-out paraphrases to an exemplar of the same meaning; unrelated sentences refused."""
-    paraphrases = held_out()
-    matches = [index.match(text) for text, _, _ in paraphrases]
-    right = [m.accepted and m.meaning == meaning for m, (_, _, meaning) in zip(matches, paraphrases, strict=True)]
-    misses = [
-        {"text": t, "expected": meaning, "got": m.meaning if m.accepted else None, "similarity": round(m.similarity, 3)}
-        for (t, _, meaning), m, ok in zip(paraphrases, matches, right, strict=True)
-        if not ok
-    ]
-    false = [index.match(text) for text in UNRELATED]
-    accepted = [m.text for m in false if m.accepted]
+def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
+    """Every item of a split matched with no threshold (the score decides acceptance afterwards)."""
+    saved, index.threshold = index.threshold, -np.inf
+    try:
+        in_scene = []
+        for p in paraphrases(split):
+            context = index.match(p.context) if p.context else None
+            m = index.match(p.text, context)
+            in_scene.append((p, index.resolve_other(m, context) if context else m))
+        return {
+            "in_scene": in_scene,
+            "acts": [(text, act, _left_out(index, text)) for text, act in act_phrasings(split)],
+            "unrelated": [(text, index.match(text)) for text in unrelated(split)],
+            "out_of_scene": [(item, index.match(item.text)) for item in out_of_scene(split)],
+        }
+    finally:
+        index.threshold = saved
+
+
+def _left_out(index: ExemplarIndex, text: str) -> Match:
+    """Match an act phrasing with itself removed from the act examples (leave-one-out)."""
+    full, index.acts = index.acts, index.acts.without(text)
+    try:
+        return index.match(text)
+    finally:
+        index.acts = full
+
+
+def _accepted(m: Match, threshold: float) -> bool:
+    return m.accepted and (m.exemplar is None or m.score >= threshold)
+
+
+def _retrieved(p, m: Match, threshold: float) -> bool:
+    return _accepted(m, threshold) and m.meaning == p.meaning and m.act in ("instruction", "correction")
+
+
+def _numbers(matches: dict[str, list], threshold: float) -> dict:
+    right = [_retrieved(p, m, threshold) for p, m in matches["in_scene"]]
+    acts = [m.accepted and m.act == act for _, act, m in matches["acts"]]
+    chatter = [_accepted(m, threshold) for _, m in matches["unrelated"]]
+    oos = [_accepted(m, threshold) for _, m in matches["out_of_scene"]]
     return {
-        "retrieval_accuracy": float(np.mean(right)),
-        "retrieval_misses": misses,
-        "false_accept_rate": len(accepted) / len(UNRELATED),
-        "false_accepts": accepted,
+        "threshold": threshold,
+        "retrieval_accuracy": round(float(np.mean(right)), 4),
+        "act_accuracy": round(float(np.mean(acts)), 4),
+        "unrelated_false_accepts": round(float(np.mean(chatter)), 4),
+        "out_of_scene_false_accepts": round(float(np.mean(oos)), 4),
     }
 
 
-def calibrate(index: ExemplarIndex) -> dict:
-    """Nearest-exemplar similarities of paraphrases and of unrelated sentences, and a threshold.
-
-    The threshold is the midpoint between the highest unrelated score and the lowest score of a
-    correctly retrieved paraphrase when they separate, else the lowest value with at most 2%
-    false accepts.
-    """
-
-    def best(text: str) -> tuple[float, str | None]:
-        top, scores, _ = index.nearest(text, k=1)
-        return float(scores[0]), index.exemplars[int(top[0])].meaning
-
-    pos = [(best(t), m) for t, _, m in held_out()]
-    pos_ok = sorted(s for (s, got), m in pos if got == m)
-    neg = sorted(best(t)[0] for t in UNRELATED)
-    allowed = neg[int(np.floor(0.98 * len(neg)))] + 1e-3 if neg else 0.0
-    threshold = (neg[-1] + pos_ok[0]) / 2 if pos_ok and pos_ok[0] > neg[-1] else allowed
-    return {
-        "paraphrase_similarity": [round(pos_ok[0], 3), round(pos_ok[-1], 3)] if pos_ok else None,
-        "unrelated_similarity": [round(neg[0], 3), round(neg[-1], 3)],
-        "suggested_threshold": round(float(threshold), 3),
-    }
+def evaluate(index: ExemplarIndex, labeler, split: str, sweep: tuple[float, ...] = SWEEP) -> dict:
+    """The split's numbers at ``index.threshold``, its mistakes, and the threshold sweep."""
+    matches = _matches(index, split)
+    report = _numbers(matches, index.threshold)
+    items = paraphrases(split)
+    alpha, alpha_wrong = labeler_accuracy(labeler, [(p.text, p.kind) for p in items])
+    t = index.threshold
+    named = [any(a in m.reason for a in item.absent) for item, m in matches["out_of_scene"] if not _accepted(m, t)]
+    report.update(
+        split=split,
+        in_scene=len(items),
+        acts=len(matches["acts"]),
+        unrelated=len(matches["unrelated"]),
+        out_of_scene=len(matches["out_of_scene"]),
+        alpha_accuracy=round(alpha, 4),
+        out_of_scene_refusals_naming_it=round(float(np.mean(named)), 4) if named else None,
+        retrieval_misses=[
+            {
+                "text": p.text,
+                "expected": p.meaning,
+                "got": m.meaning if _accepted(m, t) else None,
+                "act": m.act,
+                "why": m.reason,
+            }
+            for p, m in matches["in_scene"]
+            if not _retrieved(p, m, t)
+        ],
+        act_misses=[
+            {"text": x, "expected": a, "got": m.act} for x, a, m in matches["acts"] if not (m.accepted and m.act == a)
+        ],
+        false_accepts=[text for text, m in matches["unrelated"] if _accepted(m, t)],
+        out_of_scene_accepted=[
+            {"text": item.text, "as": m.exemplar or m.act} for item, m in matches["out_of_scene"] if _accepted(m, t)
+        ],
+        alpha_mistakes=alpha_wrong,
+        sweep=[_numbers(matches, s) for s in sweep],
+    )
+    return report

@@ -3,8 +3,8 @@
 Three labelers behind one interface, ``label(texts) -> list[float]``:
 
 - ``OfflineLabeler`` (default, no server): first what the world knows — if the utterance names an
-  object or an attribute of one in the scene (``SCENE_TERMS``: the state's objects, their colours,
-  and common synonyms), it must be grounded: alpha 1. Otherwise a few-shot nearest-neighbour vote
+  object or an attribute of one in the scene (the scene objects' nouns, synonyms and colours, passed
+  in), it must be grounded: alpha 1. Otherwise a few-shot nearest-neighbour vote
   over sentence embeddings of the built-in labelled examples (``EXAMPLES``) decides; they cover
   null referents ("move the robot left": 0), implicit referents ("no, the blue one!": 1 through
   its colour) and anaphora ("go back over there": 1, "tilt it down": 0).
@@ -19,18 +19,12 @@ from __future__ import annotations
 import json
 import re
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from lilac.data.recorder import atomic_write_bytes
-
-# Object words of the desk, with colours and synonyms people use for them.
-SCENE_TERMS = frozenset(
-    """paper ball trash bin garbage rubbish wastebasket can blue red marker markers pen pens felt shelf tin
-    holder pot drawer knob handle cabinet book books bookshelf bookcase slot spine yellow green cup cups mug
-    mugs marble marbles bowl plant succulent water table desk""".split()
-)
 
 # The few-shot set of the offline labeler (and of the LLM prompt): (utterance, alpha).
 EXAMPLES: tuple[tuple[str, float], ...] = (
@@ -88,24 +82,29 @@ def _words(text: str) -> list[str]:
 class OfflineLabeler:
     name = "offline"
 
-    def __init__(self, encoder, k: int = 3, scene_terms: frozenset[str] = SCENE_TERMS):
-        self.encoder, self.k, self.scene_terms = encoder, k, scene_terms
+    def __init__(self, encoder, objects: Sequence = (), k: int = 3):
+        """``objects``: the scene's ``SceneObject``s, whose nouns, synonyms and colours mean alpha 1."""
+        self.encoder, self.k = encoder, k
+        self.scene_terms = frozenset(w for o in objects for term in o.terms for w in _words(term)) | frozenset(
+            o.colour for o in objects if o.colour
+        )
         self._vectors = encoder.encode([t for t, _ in EXAMPLES])
         self._alphas = np.array([a for _, a in EXAMPLES])
 
-    def explain(self, text: str) -> tuple[float, str]:
+    def explain(self, text: str, vector: np.ndarray | None = None) -> tuple[float, str]:
         """The label and why."""
         named = sorted(set(_words(text)) & self.scene_terms)
         if named:
             return 1.0, f"names the scene's {', '.join(named)}"
-        sims = self._vectors @ self.encoder.encode([text])[0]
+        sims = self._vectors @ (self.encoder.encode_one(text) if vector is None else vector)
         top = np.argsort(-sims)[: self.k]
         vote = float(np.average(self._alphas[top], weights=np.maximum(sims[top], 1e-3)))
         nearest = EXAMPLES[int(top[0])][0]
         return (1.0 if vote >= 0.5 else 0.0), f"like {nearest!r} (vote {vote:.2f})"
 
     def label(self, texts: list[str]) -> list[float]:
-        return [self.explain(t)[0] for t in texts]
+        vectors = self.encoder.encode(list(texts))
+        return [self.explain(t, v)[0] for t, v in zip(texts, vectors, strict=True)]
 
 
 class ManualLabeler:

@@ -1,10 +1,14 @@
-"""The few words that carry a correction's meaning, which sentence embeddings blur.
+"""The few words that carry a directional correction's meaning, which sentence embeddings blur.
 
-MiniLM puts "nudge it to the right" closer to "tilt to the left" than to "go right": direction,
-rotation and object words decide these utterances but weigh little in a sentence embedding. The
-retrieval score therefore adds to the cosine similarity a bonus for shared key words and a penalty
-for contradicting ones (right vs left, translating vs rotating). Each group maps synonyms to one
-canonical key.
+MiniLM puts "nudge it to the right" closer to "tilt to the left" than to "go right": direction and
+rotation words decide these utterances but weigh little in a sentence embedding. The retrieval
+score therefore adds to the cosine similarity a bonus for shared key words and a penalty for
+contradicting ones (right vs left, translating vs rotating). Objects are not here: the scene
+grounding (``grounding.py``) compares the objects an utterance names.
+
+Each group maps words to one canonical key. Every word in it occurs in the training phrasings or
+the tune split (``tests/data/test_heldout.py`` checks); other forms are reached by morphology
+("rightwards", "upward" -> right, up) and by the spelling corrector, not by listing them.
 """
 
 from __future__ import annotations
@@ -12,43 +16,36 @@ from __future__ import annotations
 import re
 
 _GROUPS: dict[str, tuple[str, ...]] = {
-    "right": ("right", "rightward", "rightwards"),
-    "left": ("left", "leftward", "leftwards"),
-    "up": ("up", "upward", "upwards", "higher", "raise", "lift", "above"),
-    "down": ("down", "downward", "downwards", "lower", "drop"),
-    "forward": ("forward", "forwards", "ahead", "away", "further", "farther"),
-    "back": ("back", "backward", "backwards", "toward me", "towards me", "to me", "nearer"),
-    "tilt": ("tilt", "angle", "lean", "roll", "pitch", "bank"),
+    "right": ("right",),
+    "left": ("left",),
+    "up": ("up", "higher", "raise", "lift", "above"),
+    "down": ("down", "lower", "drop"),
+    "forward": ("forward", "ahead", "away", "further"),
+    "back": ("back", "toward me", "towards me", "to me"),
+    "tilt": ("tilt", "angle", "lean", "roll", "pitch", "bank", "point"),
     "twist": ("twist", "rotate", "turn", "spin"),
     "clockwise": ("clockwise",),
-    "counterclockwise": ("counterclockwise", "anticlockwise", "counter clockwise"),
-    "blue": ("blue",),
-    "red": ("red",),
-    "yellow": ("yellow",),
-    "green": ("green",),
-    "marker": ("marker", "pen", "felt tip"),
-    "knob": ("knob", "handle"),
-    "drawer": ("drawer",),
-    "bin": ("bin", "trash", "rubbish", "garbage", "wastebasket"),
-    "bowl": ("bowl", "plant", "succulent", "plant pot"),
-    "tin": ("tin", "holder", "metal pot", "can"),
-    "cup": ("cup", "mug"),
-    "paper": ("paper", "scrap"),
-    "book": ("book", "hardback", "paperback", "novel"),
-    "bookshelf": ("bookshelf", "bookcase", "shelf slot", "empty slot", "gap"),
+    "counterclockwise": ("counterclockwise", "anticlockwise"),
 }
 OPPOSITES = {("right", "left"), ("up", "down"), ("forward", "back"), ("clockwise", "counterclockwise")}
+TRANSLATIONS = frozenset({"right", "left", "up", "down", "forward", "back"})
 _ROTATION = {"tilt", "twist", "clockwise", "counterclockwise"}
 _PATTERNS = [
     (key, re.compile(r"\b(" + "|".join(re.escape(w) for w in words) + r")\b")) for key, words in _GROUPS.items()
 ]
+_WARD = re.compile(r"\b(right|left|up|down|back|for)wards?\b")
 
 BONUS = 0.12  # per unit of key-word overlap (Jaccard)
 PENALTY = 0.15  # per contradiction
 
 
+def normalise(text: str) -> str:
+    """English direction morphology: "rightwards", "upward", "backwards" -> "right", "up", "back"."""
+    return _WARD.sub(lambda m: "forward" if m.group(1) == "for" else m.group(1), text.lower())
+
+
 def keys(text: str) -> frozenset[str]:
-    low = text.lower()
+    low = normalise(text)
     return frozenset(key for key, pattern in _PATTERNS if pattern.search(low))
 
 
@@ -58,13 +55,13 @@ def agreement(a: frozenset[str], b: frozenset[str]) -> float:
     for x, y in OPPOSITES:
         if (x in a and y in b) or (y in a and x in b):
             score -= PENALTY
-    if (
-        (a & _ROTATION)
-        and (b - _ROTATION)
-        and not (b & _ROTATION)
-        and b & {"right", "left", "up", "down", "forward", "back"}
-    ):
+    if (a & _ROTATION) and (b - _ROTATION) and not (b & _ROTATION) and b & TRANSLATIONS:
         score -= PENALTY  # a rotation asked for, a translation offered
-    if (b & _ROTATION) and not (a & _ROTATION) and a & {"right", "left", "up", "down", "forward", "back"}:
+    if (b & _ROTATION) and not (a & _ROTATION) and a & TRANSLATIONS:
         score -= PENALTY  # a translation asked for, a rotation offered
     return score
+
+
+def lexicon() -> frozenset[str]:
+    """Every word the groups hold (for the no-leak check)."""
+    return frozenset(w for words in _GROUPS.values() for phrase in words for w in phrase.split())

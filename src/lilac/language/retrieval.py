@@ -2,26 +2,36 @@
 
 As in the paper, an incoming utterance is mapped to its nearest training exemplar and the model
 sees the exemplar, so small variations of wording cannot make the robot behave erratically.
-Unlike the original, a match below ``threshold`` cosine similarity is refused: the control space
-does not change and the person is told so, with the closest known phrasings as suggestions.
+Unlike the original, an utterance is refused, the control space unchanged and the person told why:
+
+1. when it is not usable text (``hygiene``);
+2. when it names something that is not in the scene ("I don't see a banana here; on the desk: ...",
+   ``grounding``), given the scene's objects (``objects``; without them nothing is grounded);
+3. when its best score is below ``threshold`` (the three closest phrasings are suggested).
+
+Typos are fixed first (``spelling``); dialogue acts are recognised by pattern or by their nearest
+act examples (``acts``). The score of an exemplar is its cosine similarity plus the agreement of
+direction words (``keywords``) and of the scene objects both name (``OBJECT_BONUS``/``PENALTY``).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS
+from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS, training_utterances
 from lilac.language import hygiene
-from lilac.language.acts import act_of, control_act
-from lilac.language.keywords import agreement, keys
+from lilac.language.acts import ActClassifier, act_of, control_act
+from lilac.language.keywords import TRANSLATIONS, agreement, keys, lexicon
+from lilac.language.spelling import Speller, words
 
-# Calibrated with `lilac language eval` on the default dataset (seed 0): held-out paraphrases score
-# 0.54-1.07 against their best exemplar, the 40 unrelated sentences 0.09-0.56. At 0.52, 97% of
-# paraphrases retrieve an exemplar of their meaning and 1 of 40 unrelated sentences is accepted
-# ("book a table for two", for the book); docs/language.md has the sweep.
+# Chosen with `lilac language eval --split tune` on the default dataset (seed 0): the sweep over the
+# tune split's paraphrases and chatter is in docs/language.md. The test split played no part.
 DEFAULT_THRESHOLD = 0.52
+OBJECT_BONUS = 0.15  # per unit of overlap (Jaccard) between the objects utterance and exemplar name
+OBJECT_PENALTY = 0.15  # both name objects, none the same
 SUGGESTIONS = 3
 
 
@@ -50,74 +60,179 @@ class Match:
     accepted: bool
     alpha: float | None
     kind: str | None = None
-    meaning: str | None = None
+    meaning: str | None = None  # in the robot's frame: what the model is conditioned on
     suggestions: list[str] = field(default_factory=list)
     reason: str = ""
+    objects: list[str] = field(default_factory=list)  # scene objects the words name
+    other: list[str] = field(default_factory=list)  # "the other cup": the cups it may be, before context
+    spoken_meaning: str | None = None  # a directional meaning in the speaker's frame, when it differs
+    score: float = 0.0  # the retrieval score that was compared with the threshold
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
+def object_agreement(mine: frozenset[str], theirs: frozenset[str]) -> float:
+    if not mine or not theirs:
+        return 0.0
+    overlap = len(mine & theirs) / len(mine | theirs)
+    return OBJECT_BONUS * overlap if overlap else -OBJECT_PENALTY
+
+
 class ExemplarIndex:
     def __init__(
-        self, exemplars: list[Exemplar], embeddings: np.ndarray, encoder, threshold: float = DEFAULT_THRESHOLD
+        self,
+        exemplars: list[Exemplar],
+        embeddings: np.ndarray,
+        encoder,
+        threshold: float = DEFAULT_THRESHOLD,
+        objects: Sequence | None = None,
     ):
         if len(exemplars) != len(embeddings) or not exemplars:
             raise ValueError("an exemplar index needs one embedding per exemplar, and at least one exemplar")
         self.exemplars, self.encoder, self.threshold = list(exemplars), encoder, float(threshold)
         self.embeddings = np.ascontiguousarray(embeddings, dtype=np.float32)
         self._keys = [keys(e.text) for e in self.exemplars]
+        self.acts = ActClassifier(encoder)
+        self.grounder = None
+        self._objects: list[frozenset[str]] = [frozenset()] * len(self.exemplars)
+        self.set_scene(objects)
 
     @classmethod
-    def build(cls, exemplars: list[Exemplar], encoder, threshold: float = DEFAULT_THRESHOLD) -> ExemplarIndex:
-        return cls(exemplars, encoder.encode([e.text for e in exemplars]), encoder, threshold)
+    def build(
+        cls, exemplars: list[Exemplar], encoder, threshold: float = DEFAULT_THRESHOLD, objects: Sequence | None = None
+    ) -> ExemplarIndex:
+        return cls(exemplars, encoder.encode([e.text for e in exemplars]), encoder, threshold, objects)
+
+    def set_scene(self, objects: Sequence | None) -> None:
+        """Ground words in these scene objects (``SceneObject``s; None: no grounding, no refusals by scene)."""
+        from lilac.language.grounding import COLOURS, NON_OBJECT_NOUNS, SceneGrounder
+
+        known = {w for e in self.exemplars for w in words(e.text)} | {
+            w for t, _ in training_utterances() for w in words(t)
+        }
+        known |= lexicon() | NON_OBJECT_NOUNS | COLOURS | {w for t, _ in self.acts.examples for w in words(t)}
+        if objects:
+            self.grounder = SceneGrounder(tuple(objects), self.encoder)
+            known |= self.grounder.term_words
+            self._objects = [self.grounder.parse(e.text).objects for e in self.exemplars]
+        else:
+            self.grounder, self._objects = None, [frozenset()] * len(self.exemplars)
+        self.speller = Speller(known)
+
+    def scores(self, text: str, vector: np.ndarray, objects: frozenset[str]) -> tuple[np.ndarray, np.ndarray]:
+        """(score, cosine) of every exemplar for an utterance and the scene objects it names."""
+        cosine = self.embeddings @ vector
+        mine = keys(text)
+        bonus = [
+            agreement(mine, k) + object_agreement(objects, o) for k, o in zip(self._keys, self._objects, strict=True)
+        ]
+        return cosine + np.asarray(bonus, dtype=np.float32), cosine
 
     def nearest(self, text: str, k: int = SUGGESTIONS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Indices, scores and cosine similarities of the k best exemplars (exact search).
-
-        The score is the cosine similarity plus the key-word agreement (``keywords``).
-        """
-        cosine = self.embeddings @ self.encoder.encode_one(text)
-        mine = keys(text)
-        scores = cosine + np.array([agreement(mine, other) for other in self._keys], dtype=np.float32)
-        k = min(k, len(scores))
-        top = np.argpartition(-scores, k - 1)[:k]
-        top = top[np.argsort(-scores[top])]
+        """Indices, scores and cosine similarities of the k best exemplars (exact search)."""
+        text = self.speller.correct(text)
+        objects = self.grounder.parse(text).objects if self.grounder else frozenset()
+        scores, cosine = self.scores(text, self.encoder.encode_one(text), objects)
+        top = self._top(scores, k)
         return top, scores[top], cosine[top]
 
-    def match(self, text: object) -> Match:
+    @staticmethod
+    def _top(scores: np.ndarray, k: int) -> np.ndarray:
+        k = min(k, len(scores))
+        top = np.argpartition(-scores, k - 1)[:k]
+        return top[np.argsort(-scores[top])]
+
+    def match(self, text: object, context: Match | None = None) -> Match:
+        """What the words mean here; ``context`` is the utterance in force (for "the other cup")."""
         cleaned, problem = hygiene.check(text)
         if cleaned is None:
             return Match(str(text)[:80], "none", None, 0.0, False, None, reason=problem)
-        act = control_act(cleaned)
+        corrected = self.speller.correct(cleaned)
+        act = control_act(corrected)
         if act:
-            return Match(cleaned, act, None, 1.0, True, None, reason="")
-        top, scores, cosines = self.nearest(cleaned)
-        best = self.exemplars[int(top[0])]
-        similarity, score = float(cosines[0]), float(scores[0])
+            return Match(cleaned, act, None, 1.0, True, None)
+        in_force = frozenset(context.objects) if context is not None else frozenset()
+        grounding = self.grounder.parse(corrected, in_force) if self.grounder else None
+        objects = grounding.objects if grounding else frozenset()
+        vector = self.encoder.encode_one(corrected)
+        scores, cosine = self.scores(corrected, vector, objects)
+        top = self._top(scores, SUGGESTIONS)
         suggestions = [self.exemplars[int(i)].text for i in top]
+        directed = bool(keys(corrected) & TRANSLATIONS) or bool(objects)
+        act, act_similarity = self.acts.classify(vector, float(cosine.max()), grounded=directed)
+        if act:
+            return Match(cleaned, act, None, act_similarity, True, None)
+        if grounding is not None:
+            missing = self.grounder.judge(grounding).missing
+            if missing is not None:
+                reason = self.grounder.refusal(missing)
+                return Match(cleaned, "none", None, float(cosine[top[0]]), False, None, reason=reason)
+            objects = grounding.objects
+        best, score = self.exemplars[int(top[0])], float(scores[top[0]])
         if score < self.threshold:
             return Match(
                 cleaned,
                 "none",
                 None,
-                similarity,
+                float(cosine[top[0]]),
                 False,
                 None,
                 suggestions=suggestions,
+                score=score,
                 reason=f"not understood (closest known phrasing scores {score:.2f} < {self.threshold:.2f})",
             )
+        other = grounding.other if grounding is not None and not in_force else None
         return Match(
             text=cleaned,
-            act=act_of(cleaned, best.kind),
+            act=act_of(corrected, best.kind),
             exemplar=best.text,
-            similarity=similarity,
+            similarity=float(cosine[top[0]]),
             accepted=True,
             alpha=best.alpha,
             kind=best.kind,
             meaning=best.meaning,
             suggestions=suggestions,
+            score=score,
+            objects=sorted(objects),
+            other=list(other.objects) if other else [],
         )
+
+    # --- choosing another exemplar for a match, without encoding anything -------------------------
+    def analogue(self, exemplar: str, wanted: Callable[[int, Exemplar], bool]) -> Exemplar | None:
+        """The exemplar nearest to ``exemplar`` (by their embeddings) among those ``wanted(i, e)`` accepts."""
+        here = next((i for i, e in enumerate(self.exemplars) if e.text == exemplar), None)
+        if here is None:
+            return None
+        fits = [i for i, e in enumerate(self.exemplars) if wanted(i, e)]
+        if not fits:
+            return None
+        sims = self.embeddings[fits] @ self.embeddings[here]
+        return self.exemplars[fits[int(np.argmax(sims))]]
+
+    def resolve_other(self, match: Match, context: Match | None) -> Match:
+        """ "The other cup" once the utterance in force is known: the cup that is not in force."""
+        if not match.other or context is None or not match.accepted or match.exemplar is None:
+            return match
+        wanted = set(match.other) - set(context.objects)
+        if not wanted or set(match.objects) <= wanted:
+            return replace(match, objects=sorted(wanted) if set(match.objects) - wanted else match.objects, other=[])
+        found = self.analogue(
+            match.exemplar,
+            lambda i, e: e.kind == match.kind and bool(self._objects[i] & wanted) and not (self._objects[i] - wanted),
+        )
+        if found is None:
+            return match
+        return replace(
+            match, exemplar=found.text, meaning=found.meaning, alpha=found.alpha, objects=sorted(wanted), other=[]
+        )
+
+    def for_meaning(self, match: Match, meaning: str) -> Match:
+        """The same match with a directional exemplar of ``meaning`` (the one nearest its own exemplar)."""
+        found = self.analogue(match.exemplar or "", lambda i, e: e.kind == "directional" and e.meaning == meaning)
+        if found is None:
+            return match
+        return replace(match, exemplar=found.text, meaning=meaning, alpha=found.alpha, spoken_meaning=match.meaning)
 
 
 def exemplars_from_dataset(data, alphas: dict[str, float] | None = None) -> list[Exemplar]:

@@ -204,7 +204,9 @@ def _label(exemplars, labeler: str, encoder) -> list[float]:
     if labeler == "manual":
         return [e.alpha for e in exemplars]  # the dataset's ground-truth kinds
     if labeler == "offline":
-        return gating.OfflineLabeler(encoder).label([e.text for e in exemplars])
+        from lilac.world.vocabulary import desk_objects
+
+        return gating.OfflineLabeler(encoder, desk_objects()).label([e.text for e in exemplars])
     if labeler == "llm":
         return gating.LLMLabeler().label([e.text for e in exemplars])
     raise ValueError(f"labeler must be offline, manual or llm, got {labeler!r}")
