@@ -4,7 +4,7 @@ import numpy as np
 
 from lilac.data.dataset import load
 from lilac.data.generate import GenerateConfig, generate
-from lilac.data.utterances import HELD_OUT
+from lilac.data.heldout import SPLITS, paraphrases
 from lilac.data.validate import validate
 from lilac.world.sim import state_names
 
@@ -31,7 +31,7 @@ def test_actions_are_the_achieved_deltas(tiny_dataset):
 
 def test_corrections_carry_their_utterance_kind_and_true_alpha(tiny_dataset):
     data = load(tiny_dataset)
-    held_out = {text for items in HELD_OUT.values() for text, _ in items}
+    held_out = {p.text for split in SPLITS for p in paraphrases(split)}
     for row in data.episodes:
         events = data.events(row)
         if row["source"] == "demo":

@@ -1,4 +1,5 @@
-from lilac.data.utterances import HELD_OUT, INSTRUCTIONS, PRIMITIVES, REFERENTS, training_utterances, true_alpha
+from lilac.data.heldout import SPLITS, paraphrases
+from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS, training_utterances, true_alpha
 from lilac.world.sim import STATE_OBJECTS
 from lilac.world.tasks import TASKS
 
@@ -21,11 +22,10 @@ def test_referents_point_at_objects_of_the_state():
 
 def test_held_out_paraphrases_never_appear_in_training():
     training = {text.lower() for text, _ in training_utterances()}
-    for kind, items in HELD_OUT.items():
-        for text, _ in items:
-            assert text.lower() not in training, text
-        assert kind in ("instruction", "directional", "referential")
-    assert {m for _, m in HELD_OUT["directional"]} == {p.name for p in PRIMITIVES}
+    for split in SPLITS:
+        for p in paraphrases(split):
+            assert p.text.lower() not in training, p.text
+        assert {p.meaning for p in paraphrases(split, "directional")} == {p.name for p in PRIMITIVES}
 
 
 def test_true_alpha_follows_kind():

@@ -8,18 +8,21 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
 
+from lilac.data.heldout import paraphrases
 from lilac.data.utterances import training_utterances
-from lilac.language.evaluate import held_out, labeler_accuracy
+from lilac.language.evaluate import labeler_accuracy
 from lilac.language.gating import EXAMPLES, LabelerError, LLMLabeler, ManualLabeler, OfflineLabeler
 
 
 @pytest.fixture(scope="module")
 def offline(encoder):
-    return OfflineLabeler(encoder)
+    from lilac.world.vocabulary import desk_objects
+
+    return OfflineLabeler(encoder, desk_objects())
 
 
-def test_offline_labeler_on_held_out_paraphrases(offline):
-    accuracy, mistakes = labeler_accuracy(offline, [(t, k) for t, k, _ in held_out()])
+def test_offline_labeler_on_tune_paraphrases(offline):
+    accuracy, mistakes = labeler_accuracy(offline, [(p.text, p.kind) for p in paraphrases("tune")])
     assert accuracy >= 0.95, mistakes
 
 

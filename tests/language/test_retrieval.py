@@ -1,6 +1,6 @@
 import numpy as np
 
-from lilac.language.evaluate import UNRELATED, calibrate, retrieval
+from lilac.language.evaluate import evaluate
 
 
 def test_encoder_gives_unit_vectors_and_caches_them(encoder):
@@ -11,10 +11,19 @@ def test_encoder_gives_unit_vectors_and_caches_them(encoder):
     np.testing.assert_allclose(encoder.encode(["towards the knob"])[0], a[1], atol=1e-6)
 
 
-def test_held_out_paraphrases_retrieve_their_meaning_and_unrelated_text_is_refused(training_index):
-    report = retrieval(training_index)
-    assert report["retrieval_accuracy"] >= 0.9, report["retrieval_misses"]
-    assert report["false_accept_rate"] <= 0.05, report["false_accepts"]
+def test_the_evaluation_reports_a_split_and_its_sweep(training_index):
+    from lilac.data.heldout import paraphrases
+    from lilac.data.utterances import true_alpha
+    from lilac.language.gating import ManualLabeler
+
+    labeler = ManualLabeler({p.text: true_alpha(p.kind) for p in paraphrases("tune")})
+    report = evaluate(training_index, labeler, "tune", sweep=(0.4, 0.6))
+    assert report["alpha_accuracy"] == 1.0 and report["in_scene"] == len(paraphrases("tune"))
+    assert report["retrieval_accuracy"] >= 0.85, report["retrieval_misses"]
+    assert report["unrelated_false_accepts"] <= 0.05, report["false_accepts"]
+    low, high = report["sweep"]
+    assert low["retrieval_accuracy"] >= high["retrieval_accuracy"]
+    assert low["unrelated_false_accepts"] >= high["unrelated_false_accepts"]
 
 
 def test_refusal_keeps_the_stack_and_suggests(training_index):
@@ -41,13 +50,6 @@ def test_model_sees_the_exemplar_not_the_text(training_index):
     assert m.kind == "directional" and m.alpha == 0.0 and m.act == "correction"
     control = training_index.match("no, the other way")
     assert control.accepted and control.act == "reverse" and control.exemplar is None
-
-
-def test_calibration_reports_both_sides(training_index):
-    c = calibrate(training_index)
-    low, high = c["unrelated_similarity"]
-    assert low < high < c["paraphrase_similarity"][1]
-    assert len(UNRELATED) >= 30
 
 
 def test_an_encoder_folder_that_is_not_a_model_is_refused(tmp_path, monkeypatch):

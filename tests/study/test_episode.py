@@ -2,7 +2,8 @@
 
 import pytest
 
-from lilac.data.utterances import HELD_OUT, training_utterances
+from lilac.data.heldout import paraphrases
+from lilac.data.utterances import training_utterances
 from lilac.runtime.policy import Policy
 from lilac.study.episode import Condition, instruction_phrasings, run_episode
 from lilac.study.operator import POP, REVERSE, UNDO, preset
@@ -20,8 +21,8 @@ def test_a_lilac_episode_is_judged_by_the_world_and_spoken_in_held_out_words(lil
     record = run_episode(sim, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
     assert set(record.subtasks) == set(SUBTASKS) and 1 <= record.steps <= 60
     assert len(record.ee_path) == record.steps + 1
-    assert record.instruction in {text for text, _ in HELD_OUT["instruction"]}
-    held_out = {text for items in HELD_OUT.values() for text, _ in items}
+    assert record.instruction in {p.text for p in paraphrases("test", "instruction")}
+    held_out = {p.text for p in paraphrases("test")}
     training = {text for text, _ in training_utterances()}
     for _, words in record.utterances:
         assert words in held_out | {POP, UNDO, REVERSE} and words not in training
@@ -38,8 +39,8 @@ def test_the_operator_only_speaks_when_the_condition_allows(lilac, sim):
 
 def test_instructions_are_held_out_first():
     phrasings = instruction_phrasings("water-plant", seed=3)
-    assert {p for p, m in HELD_OUT["instruction"] if m == "water-plant"} == set(phrasings[:2])
-    assert phrasings[-1] not in {p for p, _ in HELD_OUT["instruction"]}
+    assert {p.text for p in paraphrases("test", "instruction") if p.meaning == "water-plant"} == set(phrasings[:-1])
+    assert phrasings[-1] not in {p.text for p in paraphrases("test", "instruction")}
 
 
 def test_study_scenes_avoid_every_training_scene():

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from lilac.data.utterances import HELD_OUT, training_utterances
+from lilac.data.heldout import paraphrases
+from lilac.data.utterances import training_utterances
 from lilac.study.corrections import candidates, choose
 from lilac.study.operator import PRESETS, OperatorConfig, SimulatedOperator, fit, preset
 
@@ -66,7 +67,7 @@ def test_correction_choice_names_the_missing_direction_in_held_out_words(sim):
     assert tilt.meaning == "tilt down"
     assert choose(sim, np.zeros(6), np.ones(6), SCALE) is None
     training = {text for text, _ in training_utterances()}
-    held_out = {text for items in HELD_OUT.values() for text, _ in items}
+    held_out = {p.text for p in paraphrases("test")}
     for candidate, direction in candidates(sim, SCALE):
         assert set(candidate.phrasings) <= held_out and not set(candidate.phrasings) & training
         assert np.linalg.norm(direction) == pytest.approx(1.0)

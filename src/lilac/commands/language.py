@@ -192,9 +192,11 @@ def _eval_text(report: dict, splits: tuple[str, ...]) -> str:
         r = report[s]
         lines.append(f"threshold sweep ({s}): threshold, retrieval, acts, out-of-scene / chatter accepted")
         for row in r["sweep"]:
+            rates = [row[k] for k in ("retrieval_accuracy", "act_accuracy", "out_of_scene_false_accepts")]
             lines.append(
-                f"  {row['threshold']:.2f}  {100 * row['retrieval_accuracy']:5.1f}%  {100 * row['act_accuracy']:5.1f}%  "
-                f"{100 * row['out_of_scene_false_accepts']:5.1f}% / {100 * row['unrelated_false_accepts']:4.1f}%"
+                f"  {row['threshold']:.2f}  "
+                + "  ".join(f"{100 * v:5.1f}%" for v in rates)
+                + f" / {100 * row['unrelated_false_accepts']:4.1f}%"
             )
         lines.append(f"misses ({s}):")
         lines += [

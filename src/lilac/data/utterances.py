@@ -10,8 +10,8 @@ Directions are in the robot's base frame as a person standing behind the robot s
 the base axes: tilt up/down about y, tilt left/right about x, twist about z (clockwise seen from
 above is negative yaw).
 
-``HELD_OUT`` holds paraphrases that never appear in generated data; the simulated study and the
-tests use them to ask for things in words the models were not trained on.
+Paraphrases that never appear in generated data are in ``lilac.data.heldout`` (a tune and a test
+split) and ``lilac.data.out_of_scene``.
 """
 
 from __future__ import annotations
@@ -250,86 +250,6 @@ REFERENTS: tuple[Referent, ...] = (
         ("towards the bookshelf", "go to the shelf slot", "over to the empty slot", "move towards the bookcase"),
     ),
 )
-
-
-# Paraphrases kept out of every generated dataset, each with what it means. Used by the study's
-# simulated operator and by tests of retrieval; never by the generator.
-HELD_OUT: dict[str, tuple[tuple[str, str], ...]] = {
-    "instruction": (
-        ("chuck the paper ball in the rubbish bin", "clean-trash"),
-        ("could you bin that scrap of paper", "clean-trash"),
-        ("drop the blue felt tip into the metal pot", "transfer-pen"),
-        ("stick the blue pen in the tin please", "transfer-pen"),
-        ("yank the lowest drawer open", "open-drawer"),
-        ("open that drawer at the bottom for me", "open-drawer"),
-        ("file the book back onto the bookcase", "insert-book"),
-        ("put that book in its place on the shelf", "insert-book"),
-        ("sprinkle the marbles over the succulent", "water-plant"),
-        ("tip the yellow mug out over the plant", "water-plant"),
-    ),
-    "directional": (
-        ("nudge it a touch to the right", "right"),
-        ("shift it rightwards", "right"),
-        ("over to the right side", "right"),
-        ("slide over to your left", "left"),
-        ("shift it leftwards", "left"),
-        ("over to the left side", "left"),
-        ("scoot forward", "forward"),
-        ("away from me a bit", "forward"),
-        ("a little further forward", "forward"),
-        ("bring it back a little", "backward"),
-        ("closer to me", "backward"),
-        ("come back a bit", "backward"),
-        ("a little higher please", "up"),
-        ("raise it a bit", "up"),
-        ("bring it up", "up"),
-        ("drop down a bit", "down"),
-        ("lower it a touch", "down"),
-        ("bring it down", "down"),
-        ("angle it upwards", "tilt up"),
-        ("point the fingers up a bit", "tilt up"),
-        ("pitch it up", "tilt up"),
-        ("angle it downwards a tad", "tilt down"),
-        ("point the fingers down a bit", "tilt down"),
-        ("pitch it down", "tilt down"),
-        ("lean it over to the left", "tilt left"),
-        ("roll it to the left a bit", "tilt left"),
-        ("bank it left", "tilt left"),
-        ("lean it to the right side", "tilt right"),
-        ("roll it over to the right", "tilt right"),
-        ("bank it right", "tilt right"),
-        ("spin it clockwise a bit", "twist clockwise"),
-        ("turn the wrist clockwise", "twist clockwise"),
-        ("give it a clockwise turn", "twist clockwise"),
-        ("spin it anticlockwise", "twist counterclockwise"),
-        ("turn the wrist anticlockwise", "twist counterclockwise"),
-        ("give it a counterclockwise turn", "twist counterclockwise"),
-    ),
-    "referential": (
-        ("head for the blue felt tip", "blue marker"),
-        ("reach for the blue pen", "blue marker"),
-        ("aim for the red pen instead", "red marker"),
-        ("reach for the red felt tip", "red marker"),
-        ("get closer to the drawer handle", "knob"),
-        ("aim for the drawer handle", "knob"),
-        ("over the rubbish bin", "bin"),
-        ("head for the wastebasket", "bin"),
-        ("move above the plant pot", "bowl"),
-        ("over to the succulent", "bowl"),
-        ("head over to the metal pot", "tin"),
-        ("aim for the tin pot", "tin"),
-        ("the yellow mug, not that", "yellow cup"),
-        ("reach for the yellow mug", "yellow cup"),
-        ("go near the green mug", "green cup"),
-        ("aim for the green mug", "green cup"),
-        ("go for the paper scrap", "paper"),
-        ("reach for the scrap of paper", "paper"),
-        ("closer to the book", "book"),
-        ("head for the hardback", "book"),
-        ("head to the bookcase gap", "bookshelf"),
-        ("aim for the gap in the bookcase", "bookshelf"),
-    ),
-}
 
 
 def training_utterances() -> list[tuple[str, str]]:

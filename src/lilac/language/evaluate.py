@@ -2,8 +2,9 @@
 
 For a split (``tune`` or ``test``, ``lilac.data.heldout``): in-scene retrieval (the paraphrase
 reaches an exemplar of its meaning; "the other cup" is said after its context), alpha accuracy,
-dialogue acts (leave-one-out: an act phrasing is never its own example), false accepts on chatter and on the out-of-scene set (and whether each refusal
-names the missing thing), and the sweep: the same numbers at other thresholds.
+dialogue acts (leave-one-out: an act phrasing is never its own example), false accepts on chatter and
+on the out-of-scene set (and whether each refusal names the missing thing), and the sweep: the same
+numbers at other thresholds.
 """
 
 from __future__ import annotations

@@ -11,6 +11,12 @@ control tick runs only the state path (BatchNorm, the state MLP, the projection,
     policy.pop()
     policy.say("no, the other way")                 # any utterance: its dialogue act is executed
 
+Words are grounded in the scene's objects (``objects``: the world's ``SceneObject`` list; default
+the simulated desk's, a robot backend passes its own). Directional corrections are read in the
+frame of the person's view: ``policy.view_yaw`` (degrees; 0 = behind the robot, the robot's own
+frame; 180 = across the desk facing it; ``lilac.language.viewpoint`` has the convention). The app
+sets it from the camera the person watches (``viewpoint.yaw_of_view``).
+
 ``retrieval=False`` is the study's ablation: the model sees the embedding of the words actually
 said instead of the nearest exemplar's (acceptance and alpha still come from the match).
 """
@@ -24,6 +30,7 @@ import torch
 
 from lilac.data.utterances import opposite
 from lilac.language.retrieval import ExemplarIndex, Match
+from lilac.language.viewpoint import ROBOT_FRAME, to_robot
 from lilac.models.layers import gram_schmidt
 from lilac.training.run import RunError, load
 
@@ -40,15 +47,22 @@ class Policy:
         self._scale = np.asarray(norm["scale"], dtype=np.float32) * (UNIT_SPEED if self._mode == "unit" else 1.0)
         self._z_scale = np.asarray(norm.get("z_scale") or [1.0] * config["model"]["latent_dim"], dtype=np.float32)
         self._embedding = {e.text: torch.from_numpy(v) for e, v in zip(index.exemplars, index.embeddings, strict=True)}
+        self.view_yaw = ROBOT_FRAME  # degrees: where the person looks from (see lilac.language.viewpoint)
         self.instruction: Match | None = None
         self.stack: list[Match] = []
         self._cache: tuple | None = None  # (utterance, gamma, beta, alpha), valid while it is current
 
     @classmethod
     def load(
-        cls, run: str | Path, encoder=None, state_names: tuple[str, ...] | None = None, retrieval: bool = True
+        cls,
+        run: str | Path,
+        encoder=None,
+        state_names: tuple[str, ...] | None = None,
+        retrieval: bool = True,
+        objects=None,
     ) -> Policy:
-        """Load a run; ``state_names`` defaults to this world's, and must match the run's."""
+        """Load a run; ``state_names`` defaults to this world's, and must match the run's; ``objects``
+        (the scene's ``SceneObject``s) default to the simulated desk's."""
         if state_names is None:
             from lilac.world.sim import state_names as world_state_names
 
@@ -63,7 +77,12 @@ class Policy:
             encoder = CachedEncoder(SentenceEncoder())
         if encoder.name != config["encoder"]:
             raise RunError(f"{run}: trained with encoder {config['encoder']}, not {encoder.name}")
-        return cls(config, model, ExemplarIndex(exemplars, embeddings, encoder), Path(run), retrieval)
+        if objects is None:
+            from lilac.world.vocabulary import desk_objects
+
+            objects = desk_objects()
+        index = ExemplarIndex(exemplars, embeddings, encoder, objects=objects)
+        return cls(config, model, index, Path(run), retrieval)
 
     # --- language: the stack -----------------------------------------------------------------
     @property
@@ -122,6 +141,8 @@ class Policy:
         """``say`` for words already matched (``index.match``), so a caller can match outside a lock."""
         if not match.accepted:
             return match
+        if match.act == "correction":
+            match = self.in_robot_frame(self.index.resolve_other(match, self.current))
         if match.act == "instruction":
             return self._instruct(match)
         if match.act == "correction":
@@ -138,6 +159,13 @@ class Policy:
         if not done:
             match.accepted, match.reason = False, f"nothing to {match.act}"
         return match
+
+    def in_robot_frame(self, match: Match) -> Match:
+        """A directional correction said in the person's frame (``view_yaw``), as the robot's primitive."""
+        if match.kind != "directional" or not match.meaning or match.act == "reverse":
+            return match
+        wanted = to_robot(match.meaning, self.view_yaw)
+        return match if wanted == match.meaning else self.index.for_meaning(match, wanted)
 
     @property
     def action_scale(self) -> np.ndarray:

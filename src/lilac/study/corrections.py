@@ -3,9 +3,11 @@
 The candidates are the paper's two kinds: the twelve directional primitives (one end-effector
 axis, one sign) and the referents (move towards a named object). Each is a direction in
 normalised action space; the operator says the one most aligned with the residual, the part of
-the motion it wants that the current control space cannot produce. The words are always a
-held-out paraphrase (``utterances.HELD_OUT``), never a phrasing the models were trained on;
-when one is misunderstood the operator tries the next.
+the motion it wants that the current control space cannot produce. The words are always from the
+test split (``lilac.data.heldout``), which nothing in the language layer was tuned on; when one
+is misunderstood the operator tries the next. A directional word means the operator's own frame:
+standing at ``stance`` degrees around the desk (``lilac.language.viewpoint``), its "right" is the
+robot-frame motion ``viewpoint.direction("right", stance)``.
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lilac.data.utterances import HELD_OUT, PRIMITIVES, REFERENTS, opposite
+from lilac.data.heldout import phrasings_by_meaning
+from lilac.data.utterances import PRIMITIVES, REFERENTS, opposite
+from lilac.language.viewpoint import direction as viewer_direction
 from lilac.world.sim import DeskSim
 
 MIN_ALIGNMENT = 0.35  # below this cosine no candidate explains the residual: say nothing
@@ -30,24 +34,16 @@ class Candidate:
     opposite: str | None = None  # the primitive with the other sign, for "the other way"
 
 
-def _phrasings(kind: str) -> dict[str, tuple[str, ...]]:
-    out: dict[str, tuple[str, ...]] = {}
-    for text, meaning in HELD_OUT[kind]:
-        out[meaning] = out.get(meaning, ()) + (text,)
-    return out
+_DIRECTIONAL = phrasings_by_meaning("test", "directional")
+_REFERENTIAL = phrasings_by_meaning("test", "referential")
 
 
-_DIRECTIONAL = _phrasings("directional")
-_REFERENTIAL = _phrasings("referential")
-
-
-def candidates(sim: DeskSim, scale: np.ndarray) -> list[tuple[Candidate, np.ndarray]]:
+def candidates(sim: DeskSim, scale: np.ndarray, stance: float = 0.0) -> list[tuple[Candidate, np.ndarray]]:
     """Every correction the operator could say here, with its unit direction in normalised units."""
     out = []
     for primitive in PRIMITIVES:
         if primitive.name in _DIRECTIONAL:
-            direction = np.zeros(6)
-            direction[primitive.axis] = primitive.sign
+            direction = viewer_direction(primitive.name, stance)
             phrasing = _DIRECTIONAL[primitive.name]
             out.append((Candidate(primitive.name, "directional", phrasing, opposite(primitive.name)), direction))
     tcp = sim.tcp_pose()[0]
@@ -63,7 +59,9 @@ def candidates(sim: DeskSim, scale: np.ndarray) -> list[tuple[Candidate, np.ndar
     return out
 
 
-def choose(sim: DeskSim, residual: np.ndarray, want: np.ndarray, scale: np.ndarray) -> Candidate | None:
+def choose(
+    sim: DeskSim, residual: np.ndarray, want: np.ndarray, scale: np.ndarray, stance: float = 0.0
+) -> Candidate | None:
     """The candidate most aligned with ``residual``, or None if none is close (normalised units).
 
     A referent is a candidate only when it is where the operator is going (``want`` points at
@@ -75,7 +73,7 @@ def choose(sim: DeskSim, residual: np.ndarray, want: np.ndarray, scale: np.ndarr
         return None
     scored = [
         (float(direction @ residual) / norm, c)
-        for c, direction in candidates(sim, scale)
+        for c, direction in candidates(sim, scale, stance)
         if c.kind == "directional" or float(direction @ want) / heading >= HEADING
     ]
     score, best = max(scored, key=lambda pair: pair[0])

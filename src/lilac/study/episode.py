@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lilac.data.utterances import HELD_OUT, INSTRUCTIONS
+from lilac.data.heldout import phrasings_by_meaning
+from lilac.data.utterances import INSTRUCTIONS
 from lilac.study.operator import OperatorConfig, SimulatedOperator
 from lilac.world.sim import DeskSim
 from lilac.world.tasks import SubtaskTracker
@@ -51,8 +52,8 @@ class EpisodeRecord:
 
 
 def instruction_phrasings(task: str, seed: int) -> list[str]:
-    """What the operator says to start, in order of trying: held-out paraphrases, then a training one."""
-    held_out = [text for text, meaning in HELD_OUT["instruction"] if meaning == task]
+    """What the operator says to start, in order of trying: test-split paraphrases, then a training one."""
+    held_out = list(phrasings_by_meaning("test", "instruction")[task])
     order = np.random.default_rng(seed).permutation(len(held_out))
     return [held_out[i] for i in order] + [INSTRUCTIONS[task][0]]
 
@@ -80,6 +81,7 @@ def run_episode(
     policy.instruction, policy.stack = None, []
     words = instruct(policy, task, seed)
     person = SimulatedOperator(task, seed, operator, speaks=condition.corrections)
+    policy.view_yaw = operator.stance_degrees  # the policy reads directions in the operator's frame
     person.instruction = words
     tracker = SubtaskTracker(task)
     record = EpisodeRecord(condition.name, task, seed, tracker.update(sim), 0, None, words)

@@ -10,7 +10,8 @@ before it presses the gripper button.
 When it may speak (LILAC), it watches how well the current space serves it, the fit
 cos(a*, B B^T a*). When the fit stays low, or the hand stops making progress, it picks the
 correction that best explains what the space is missing (``corrections.choose``) and says a
-held-out paraphrase of it; when the instruction's own space serves again it pops. If the
+test-split paraphrase of it (in its own frame, ``stance_degrees``); when the instruction's own
+space serves again it pops. If the
 correction was understood as the opposite direction it says "no, the other way"; if it was
 understood as something else it says "undo that". A budget caps what it says per episode.
 """
@@ -68,6 +69,9 @@ class OperatorConfig:
     """After a correction or pop, ticks before the next decision, so the new space gets a try."""
     max_corrections: int = 8
     """Budget: utterances (corrections, undo, the other way) per episode."""
+    stance_degrees: float = 0.0
+    """Where the operator stands, as the view_yaw of lilac.language.viewpoint (0: behind the robot,
+    180: across the desk); its directional words mean its own frame, and the policy reads them so."""
 
 
 PRESETS: dict[str, OperatorConfig] = {
@@ -224,7 +228,7 @@ class SimulatedOperator:
         )
         if (self._low_fit >= c.patience_ticks or stalled) and self.spoken < c.max_corrections:
             residual = want if stalled else want - bases @ (bases.T @ want)
-            candidate = choose(sim, residual, want, policy.action_scale)
+            candidate = choose(sim, residual, want, policy.action_scale, c.stance_degrees)
             self._low_fit = 0
             self._path.clear()
             if candidate is not None and candidate != self._intent:
@@ -247,7 +251,8 @@ class SimulatedOperator:
         words = intent.phrasings[attempt % len(intent.phrasings)]
         match = policy.say(words)
         said.append(words)
-        if match.accepted and match.meaning == intent.meaning:
+        heard = match.spoken_meaning or match.meaning  # in the operator's own frame
+        if match.accepted and heard == intent.meaning:
             self._intent = intent
             return said
         self.misunderstood += 1
@@ -258,7 +263,7 @@ class SimulatedOperator:
         if not match.accepted or match.act != "correction" or self.spoken >= self.config.max_corrections:
             return said
         self.spoken += 1
-        if intent.opposite is not None and match.meaning == intent.opposite and policy.say(REVERSE).accepted:
+        if intent.opposite is not None and heard == intent.opposite and policy.say(REVERSE).accepted:
             self._intent = intent
             return said + [REVERSE]
         policy.say(UNDO)

@@ -1,0 +1,56 @@
+import pytest
+
+from lilac.language.retrieval import Exemplar, ExemplarIndex, meaning_of
+from lilac.language.viewpoint import direction, to_robot, yaw_of_view
+from lilac.world.vocabulary import desk_objects
+
+
+@pytest.fixture(scope="module")
+def grounded(encoder):
+    from lilac.data.utterances import training_utterances, true_alpha
+
+    exemplars = [Exemplar(t, k, true_alpha(k), meaning_of(t, k)) for t, k in training_utterances()]
+    return ExemplarIndex.build(exemplars, encoder, objects=desk_objects())
+
+
+def test_things_that_are_not_on_the_desk_are_refused_by_name(grounded):
+    m = grounded.match("pick up the purple basket and put it on the black tray")
+    assert not m.accepted and m.exemplar is None and "I don't see a purple basket here" in m.reason
+    assert "on the desk:" in m.reason and "black bin" in m.reason
+    m = grounded.match("no, the pink one")
+    assert not m.accepted and "pink one" in m.reason
+    m = grounded.match("put the banana in the bin")
+    assert not m.accepted and "banana" in m.reason
+
+
+def test_referring_expressions_that_fit_the_scene_still_resolve(grounded):
+    assert grounded.match("no, the blue one").meaning == "blue marker"
+    assert grounded.match("over to the yellow mug").meaning == "yellow cup"
+    m = grounded.match("the other cup", grounded.match("towards the green cup"))
+    assert m.accepted and m.meaning == "yellow cup" and m.objects == ["yellow_cup"]
+    # without the context at match time, the policy resolves it against what is in force
+    loose = grounded.match("the other cup")
+    assert set(loose.other) == {"yellow_cup", "green_cup"}
+    resolved = grounded.resolve_other(loose, grounded.match("towards the yellow cup"))
+    assert resolved.meaning == "green cup"
+
+
+def test_typos_are_read_as_the_words_meant(grounded):
+    assert grounded.match("open the drawr").meaning == "open-drawer"
+    assert grounded.match("a bit to the lefft").meaning == "left"
+    assert grounded.speller.correct("the frying pan") == "the frying pan"  # a real word is never "fixed"
+
+
+def test_dialogue_acts_beyond_the_patterns(grounded):
+    assert grounded.match("please revert that last correction").act == "undo"
+    assert grounded.match("go back a bit").act == "correction"  # a direction, not an act
+
+
+def test_directions_in_the_persons_frame():
+    assert to_robot("right", 0) == "right" and to_robot("right", 180) == "left"
+    assert to_robot("right", 90) == "forward" and to_robot("tilt left", 180) == "tilt right"
+    assert to_robot("twist clockwise", 90) == "twist clockwise"
+    assert direction("forward", 180)[:3] == pytest.approx([-1, 0, 0], abs=1e-9)
+    assert yaw_of_view((1.35, 0.1, 1.3), (0.55, 0.0, 0.05)) == pytest.approx(180 + 7.1, abs=0.2)
+    with pytest.raises(ValueError, match="finite"):
+        to_robot("right", float("nan"))
