@@ -1,6 +1,8 @@
 """Language speed: encoder load time, and a new utterance from text to (act, exemplar, alpha).
 
-Prints one JSON object. The exemplars are every built-in training phrasing (about 150).
+Prints one JSON object. The exemplars are every built-in training phrasing (about 150), grounded in
+the desk's objects; the utterances are the test split (in-scene, acts, out-of-scene, chatter), each
+matched 5 times: the median over all, and the worst utterance's median (the issue's 20 ms bound).
 
     .venv/bin/python benchmarks/language_bench.py
 """
@@ -13,10 +15,12 @@ import time
 
 import numpy as np
 
-from lilac.data.utterances import HELD_OUT, training_utterances, true_alpha
+from lilac.data.heldout import act_phrasings, paraphrases, unrelated
+from lilac.data.out_of_scene import out_of_scene
+from lilac.data.utterances import training_utterances, true_alpha
 from lilac.language.encoder import CachedEncoder, SentenceEncoder
-from lilac.language.evaluate import UNRELATED
 from lilac.language.retrieval import Exemplar, ExemplarIndex, meaning_of
+from lilac.world.vocabulary import desk_objects
 
 
 def main() -> None:
@@ -27,18 +31,22 @@ def main() -> None:
         cached = CachedEncoder(encoder, tmp)
         exemplars = [Exemplar(t, k, true_alpha(k), meaning_of(t, k)) for t, k in training_utterances()]
         start = time.perf_counter()
-        index = ExemplarIndex.build(exemplars, cached)
+        index = ExemplarIndex.build(exemplars, cached, objects=desk_objects())
         build_s = time.perf_counter() - start
         start = time.perf_counter()
-        ExemplarIndex.build(exemplars, cached)
+        ExemplarIndex.build(exemplars, cached, objects=desk_objects())
         cached_build_s = time.perf_counter() - start
-        texts = [t for items in HELD_OUT.values() for t, _ in items] + list(UNRELATED)
+        texts = [p.text for p in paraphrases("test")] + [t for t, _ in act_phrasings("test")]
+        texts += [o.text for o in out_of_scene("test")] + list(unrelated("test"))
         index.match(texts[0])
-        times = []
-        for text in texts * 3:
-            start = time.perf_counter()
-            index.match(text)
-            times.append(time.perf_counter() - start)
+        per_text = {text: [] for text in texts}
+        for _ in range(5):
+            for text in texts:
+                start = time.perf_counter()
+                index.match(text)
+                per_text[text].append(time.perf_counter() - start)
+        times = [t for ts in per_text.values() for t in ts]
+        worst = max(per_text, key=lambda t: np.median(per_text[t]))
     print(
         json.dumps(
             {
@@ -48,6 +56,9 @@ def main() -> None:
                 "index_build_cached_seconds": round(cached_build_s, 3),
                 "match_ms_median": round(1000 * float(np.median(times)), 2),
                 "match_ms_p90": round(1000 * float(np.percentile(times, 90)), 2),
+                "utterances": len(texts),
+                "worst_utterance_median_ms": round(1000 * float(np.median(per_text[worst])), 2),
+                "worst_utterance": worst,
             }
         )
     )

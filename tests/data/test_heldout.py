@@ -13,7 +13,8 @@ from lilac.world.vocabulary import DESK_OBJECTS
 def _allowed() -> set[str]:
     texts = [t for t, _ in training_utterances()] + [p.text for p in paraphrases("tune")]
     texts += [t for t, _ in act_phrasings("tune")] + [o.text for o in out_of_scene("tune")] + [t for t, _ in EXAMPLES]
-    return {w for t in texts for w in words(t)}
+    found = {w for t in texts for w in words(t)}
+    return found | {w[:-1] for w in found if w.endswith("s")}  # lemmas: "fingers" allows "finger"
 
 
 def test_no_tuned_word_list_holds_a_word_only_the_test_split_uses():

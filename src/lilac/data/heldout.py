@@ -332,7 +332,7 @@ _TUNE_ACTS = {
         "halt",
         "freeze",
         "hold still",
-        "don't move",
+        "keep still",
         "wait",
         "hold on",
         "stop now",

@@ -59,8 +59,8 @@ def to_robot(name: str, view_yaw: float) -> str:
 
 
 def yaw_of_view(position, target) -> float:
-    """The view_yaw of a camera at ``position`` looking at ``target`` (robot base frame)."""
+    """The view_yaw in [0, 360) of a camera at ``position`` looking at ``target`` (robot base frame)."""
     dx, dy = float(target[0]) - float(position[0]), float(target[1]) - float(position[1])
     if math.hypot(dx, dy) < 1e-9:
         raise ValueError("a camera looking straight down has no horizontal facing; give the yaw")
-    return math.degrees(math.atan2(dy, dx))
+    return math.degrees(math.atan2(dy, dx)) % 360.0
