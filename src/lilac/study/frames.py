@@ -3,8 +3,9 @@
 For each stance (the operator's ``view_yaw`` around the desk), scene and translational primitive:
 the operator says the test-split phrasings of the primitive in its own frame until one is
 understood, the policy reads it in that frame (``policy.view_yaw``), and the operator pushes the
-stick towards the motion it means (``z = B^T d``, like ``SimulatedOperator.stick`` without noise). After ``ticks`` ticks the hand's
-displacement is compared with the intended robot-frame direction: the cosine.
+stick towards the motion it means (``z = B^T d``, like ``SimulatedOperator.stick`` without
+noise). After ``ticks`` ticks the hand's displacement is compared with the intended robot-frame
+direction: the cosine.
 """
 
 from __future__ import annotations
