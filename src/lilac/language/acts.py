@@ -13,9 +13,10 @@ The paper treats every utterance on its own, so "no, the other way" or "undo tha
 | stop        | hold the robot still (z = 0) until the next utterance           | "stop", "freeze"                 |
 
 Two ways in, however the act is phrased: a short list of phrase patterns (exact, instant), then
-a nearest-example vote over sentence embeddings of the tune split's act phrasings
+a vote of the nearest examples over sentence embeddings of the tune split's act phrasings
 (``lilac.data.heldout``): the utterance is an act when its nearest act example is at least
-``MIN_SIMILARITY`` close and closer, by ``MARGIN``, than every instruction or correction exemplar,
+``MIN_SIMILARITY`` close and not farther than the best instruction or correction exemplar by more
+than ``-MARGIN``,
 and it names no direction and no scene object ("go back a bit" is a correction). Everything else is
 an instruction or a correction, decided by the kind of the exemplar it is matched to.
 """
@@ -31,6 +32,7 @@ from lilac.data.heldout import ACT_NAMES, act_phrasings
 ACTS = ("instruction", "correction", *ACT_NAMES)
 MIN_SIMILARITY = 0.45  # chosen on the tune split, leave-one-out (docs/language.md)
 MARGIN = -0.05
+VOTES = 3  # the act is a similarity-weighted vote of the 3 nearest act examples
 
 _PATTERNS = {
     "undo": "|".join([
@@ -78,11 +80,14 @@ class ActClassifier:
     def classify(self, vector: np.ndarray, best_exemplar: float, grounded: bool) -> tuple[str | None, float]:
         """(act or None, similarity of the nearest act example)."""
         sims = self.vectors @ vector
-        best = int(np.argmax(sims))
-        similarity = float(sims[best])
+        top = np.argsort(-sims)[:VOTES]
+        similarity = float(sims[top[0]])
         if grounded or similarity < MIN_SIMILARITY or similarity < best_exemplar + MARGIN:
             return None, similarity
-        return str(self.acts[best]), similarity
+        votes: dict[str, float] = {}
+        for i in top:
+            votes[str(self.acts[i])] = votes.get(str(self.acts[i]), 0.0) + float(sims[i])
+        return max(votes, key=votes.__getitem__), similarity
 
 
 def act_of(text: str, exemplar_kind: str | None) -> str:

@@ -98,7 +98,7 @@ def evaluate(index: ExemplarIndex, labeler, split: str, sweep: tuple[float, ...]
                 "expected": p.meaning,
                 "got": m.meaning if _accepted(m, t) else None,
                 "act": m.act,
-                "why": m.reason,
+                "why": m.reason or (f"score {m.score:.2f} < {t:.2f}" if m.exemplar and m.score < t else ""),
             }
             for p, m in matches["in_scene"]
             if not _retrieved(p, m, t)
