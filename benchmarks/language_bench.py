@@ -2,7 +2,8 @@
 
 Prints one JSON object. The exemplars are every built-in training phrasing (about 150), grounded in
 the desk's objects; the utterances are the test split (in-scene, acts, out-of-scene, chatter), each
-matched 5 times: the median over all, and the worst utterance's median (the issue's 20 ms bound).
+matched 5 times: the median over all, and the worst utterance's median (the issue's 20 ms bound);
+wall-clock times on a shared machine rise with its load, so the CPU time and the load are printed too.
 
     .venv/bin/python benchmarks/language_bench.py
 """
@@ -10,6 +11,7 @@ matched 5 times: the median over all, and the worst utterance's median (the issu
 from __future__ import annotations
 
 import json
+import os
 import tempfile
 import time
 
@@ -40,11 +42,13 @@ def main() -> None:
         texts += [o.text for o in out_of_scene("test")] + list(unrelated("test"))
         index.match(texts[0])
         per_text = {text: [] for text in texts}
+        cpu = []  # CPU seconds (all threads): what the machine's other load cannot inflate
         for _ in range(5):
             for text in texts:
-                start = time.perf_counter()
+                start, start_cpu = time.perf_counter(), time.process_time()
                 index.match(text)
                 per_text[text].append(time.perf_counter() - start)
+                cpu.append(time.process_time() - start_cpu)
         times = [t for ts in per_text.values() for t in ts]
         worst = max(per_text, key=lambda t: np.median(per_text[t]))
     print(
@@ -56,6 +60,8 @@ def main() -> None:
                 "index_build_cached_seconds": round(cached_build_s, 3),
                 "match_ms_median": round(1000 * float(np.median(times)), 2),
                 "match_ms_p90": round(1000 * float(np.percentile(times, 90)), 2),
+                "match_cpu_ms_median": round(1000 * float(np.median(cpu)), 2),
+                "load_average": round(os.getloadavg()[0], 2),
                 "utterances": len(texts),
                 "worst_utterance_median_ms": round(1000 * float(np.median(per_text[worst])), 2),
                 "worst_utterance": worst,
