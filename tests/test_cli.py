@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import imageio.v2 as imageio
+import pytest
 
 LILAC = [sys.executable, "-m", "lilac.cli"]
 
@@ -82,3 +83,23 @@ def test_language_label_and_match(tiny_dataset):
     assert not match["accepted"] and len(match["suggestions"]) == 3
     proc = run("language", "label", "--backend", "llm", "--base-url", "http://127.0.0.1:9/v1", "left")
     assert proc.returncode == 2 and "cannot reach the labeling server" in proc.stderr
+
+
+def test_language_match_names_what_is_not_on_the_desk(tiny_dataset, tmp_path: Path):
+    proc = run("language", "match", "--data", str(tiny_dataset), "--json", "put the banana in the bin")
+    assert proc.returncode == 0, proc.stderr
+    (match,) = json.loads(proc.stdout)["matches"]
+    assert not match["accepted"] and "I don't see a banana here" in match["reason"]
+    proc = run("language", "eval", "--data", str(tmp_path / "missing"))
+    assert proc.returncode == 2 and proc.stderr.strip().count("\n") == 0 and "no such dataset" in proc.stderr
+
+
+@pytest.mark.slow
+def test_language_eval_reports_the_splits_as_text_and_json(tiny_dataset):
+    proc = run("language", "eval", "--data", str(tiny_dataset), "--split", "test", "--threshold", "0.6")
+    assert proc.returncode == 0, proc.stderr
+    assert "threshold 0.60" in proc.stdout and "out-of-scene false accepts" in proc.stdout
+    assert "threshold sweep (test)" in proc.stdout
+    proc = run("language", "eval", "--data", str(tiny_dataset), "--split", "tune", "--json")
+    report = json.loads(proc.stdout)
+    assert set(report) == {"exemplars", "threshold", "tune"} and len(report["tune"]["sweep"]) >= 5

@@ -42,7 +42,10 @@ def test_typos_are_read_as_the_words_meant(grounded):
 
 
 def test_dialogue_acts_beyond_the_patterns(grounded):
-    assert grounded.match("please revert that last correction").act == "undo"
+    from lilac.language.acts import control_act
+
+    for text, act in [("lets start all over again", "restart"), ("forget what i just said", "undo")]:
+        assert control_act(text) is None and grounded.match(text).act == act
     assert grounded.match("go back a bit").act == "correction"  # a direction, not an act
 
 

@@ -63,13 +63,18 @@ def _encoder():
     return CachedEncoder(SentenceEncoder())
 
 
+def _require(data_dir: Path) -> None:
+    """Checked before the encoder loads, so a mistyped path fails at once."""
+    if not data_dir.exists():
+        raise FileNotFoundError(f"{data_dir}: no such dataset (make one with `lilac data generate`)")
+
+
 def _index(data_dir: Path, encoder, threshold: float | None = None):
     from lilac.data.dataset import load
     from lilac.language.retrieval import DEFAULT_THRESHOLD, ExemplarIndex, exemplars_from_dataset
     from lilac.world.vocabulary import desk_objects
 
-    if not data_dir.exists():
-        raise FileNotFoundError(f"{data_dir}: no such dataset (make one with `lilac data generate`)")
+    _require(data_dir)
     exemplars = exemplars_from_dataset(load(data_dir))
     if not exemplars:
         raise ValueError(f"{data_dir}: the dataset has no utterances")
@@ -129,6 +134,7 @@ def run_label(args: LabelArgs) -> int:
 
 
 def run_match(args: MatchArgs) -> int:
+    _require(args.data)
     index = _index(args.data, _encoder(), args.threshold)
     rows = []
     for text in args.texts:
@@ -155,6 +161,7 @@ def run_eval(args: EvalArgs) -> int:
     from lilac.language.gating import OfflineLabeler
     from lilac.world.vocabulary import desk_objects
 
+    _require(args.data)
     encoder = _encoder()
     index = _index(args.data, encoder, args.threshold)
     labeler = OfflineLabeler(encoder, desk_objects())
