@@ -26,6 +26,9 @@ from lilac.world.vocabulary import desk_objects
 
 
 def main() -> None:
+    import torch
+
+    torch.set_num_threads(1)  # as Policy.load sets it: the runtime encodes on one thread
     start = time.perf_counter()
     encoder = SentenceEncoder()
     load_s = time.perf_counter() - start

@@ -95,3 +95,7 @@ class CachedEncoder:
     def encode_one(self, text: str) -> np.ndarray:
         """A new utterance: encoded directly, not added to the cache (it is not a known exemplar)."""
         return self.encoder.encode([text])[0]
+
+    def encode_new(self, texts: list[str]) -> np.ndarray:
+        """New texts in one batch (one forward pass), not added to the cache."""
+        return self.encoder.encode(list(texts))

@@ -191,6 +191,14 @@ class SceneGrounder:
         top = np.argsort(-sims)[:THING_VOTES]
         return float(np.average(self._example_is_thing[top], weights=np.maximum(sims[top], 1e-3))) >= 0.5
 
+    def pending_words(self, grounding: Grounding) -> list[str]:
+        """The unknown nouns whose vectors are not cached yet (to encode in the sentence's batch)."""
+        wanted = {w for phrase in grounding.unknown for w in phrase.split() if w not in COLOURS}
+        return sorted(w for w in wanted if w not in self._word_cache)
+
+    def remember(self, words: list[str], vectors: np.ndarray) -> None:
+        self._word_cache.update(zip(words, vectors, strict=True))
+
     def word_vector(self, word: str) -> np.ndarray:
         if word not in self._word_cache:
             self._word_cache[word] = self.encoder.encode_one(word)

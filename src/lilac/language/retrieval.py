@@ -155,7 +155,13 @@ class ExemplarIndex:
         in_force = frozenset(context.objects) if context is not None else frozenset()
         grounding = self.grounder.parse(corrected, in_force) if self.grounder else None
         objects = grounding.objects if grounding else frozenset()
-        vector = self.encoder.encode_one(corrected)
+        pending = self.grounder.pending_words(grounding) if grounding else []
+        if pending and hasattr(self.encoder, "encode_new"):  # one forward pass for the sentence and its new nouns
+            vectors = self.encoder.encode_new([corrected, *pending])
+            vector = vectors[0]
+            self.grounder.remember(pending, vectors[1:])
+        else:
+            vector = self.encoder.encode_one(corrected)
         scores, cosine = self.scores(corrected, vector, objects)
         top = self._top(scores, SUGGESTIONS)
         suggestions = [self.exemplars[int(i)].text for i in top]
