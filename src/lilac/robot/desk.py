@@ -20,6 +20,7 @@ from lilac.robot.base import Robot
 from lilac.world.controller import GRIPPER_CLOSED
 from lilac.world.sim import DeskSim, WorldConfig, process_sim, state_names
 from lilac.world.tasks import SubtaskTracker
+from lilac.world.vocabulary import desk_objects
 
 
 class DeskRobot(Robot):
@@ -47,6 +48,9 @@ class DeskRobot(Robot):
     @property
     def gripper_closed(self) -> bool:
         return self.sim.controller.grip_target == GRIPPER_CLOSED
+
+    def objects(self) -> list:
+        return desk_objects()
 
     def track(self, task: str) -> Callable[[], dict[str, bool]]:
         tracker = SubtaskTracker(task)

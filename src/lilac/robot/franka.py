@@ -314,6 +314,9 @@ class FrankaRobot(Robot):
     def gripper_max_width(self) -> float:
         return self._gripper.max_width
 
+    def objects(self) -> list:
+        return self.site.scene_objects()
+
     # --- acting --------------------------------------------------------------------------------------
     def step(self, action) -> dict:
         try:

@@ -63,6 +63,12 @@ class Site:
         """The safety envelope with this desk's workspace box."""
         return replace(base or SafetyLimits(), workspace_low=self.workspace_low, workspace_high=self.workspace_high)
 
+    def scene_objects(self) -> list:
+        """The site's objects as the language layer grounds words in them."""
+        from lilac.world.vocabulary import SceneObject
+
+        return [SceneObject(o.name, o.noun, o.colour, o.synonyms) for o in self.objects]
+
     def unregistered(self) -> list[str]:
         return [o.name for o in self.objects if o.position is None]
 

@@ -99,6 +99,16 @@ class Session:
                 self.messages.append("stick let go: the robot is armed again")
                 self.fault = None
 
+    def set_view_yaw(self, degrees: float) -> None:
+        """Where the person looks from (``lilac.language.viewpoint``: 0 behind the robot, 180 across
+        the desk): directional corrections are read in that frame, in every condition."""
+        if not np.isfinite(degrees):
+            raise SessionError("the view's yaw must be a finite number of degrees")
+        with self.lock:
+            for policy in self.policies.values():
+                if hasattr(policy, "view_yaw"):
+                    policy.view_yaw = float(degrees) % 360.0
+
     def press_gripper(self, command: str) -> None:
         """close, open or toggle, executed on the next tick."""
         with self.lock:
