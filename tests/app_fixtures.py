@@ -1,29 +1,114 @@
+import asyncio
+import contextlib
+import json
 import threading
 import time
 
 import pytest
+import websockets
+
+
+@contextlib.contextmanager
+def serving(app):
+    """Serve ``app`` (from ``create_app``) with uvicorn on a free local port, as ``lilac serve`` does.
+
+    Yields the page's URL and the socket's, both with the access token, and the app."""
+    from lilac.app.serving import bind, uvicorn_server
+
+    sock = bind("127.0.0.1", 0)
+    port = sock.getsockname()[1]
+    server = uvicorn_server(app)
+    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    deadline = time.time() + 30
+    while not server.started and time.time() < deadline:
+        time.sleep(0.05)
+    token = app.state.token
+    try:
+        yield {
+            "url": f"http://127.0.0.1:{port}/?token={token}",
+            "ws": f"ws://127.0.0.1:{port}/ws?token={token}",
+            "origin": f"http://127.0.0.1:{port}",
+            "host": "127.0.0.1",
+            "port": port,
+            "token": token,
+            "app": app,
+        }
+    finally:
+        server.should_exit = True
+        thread.join(10)
+        sock.close()
+
+
+def app_policies(tiny_runs, encoder, kinds=("lilac", "lila")) -> dict:
+    from lilac.runtime.policy import Policy
+
+    return {kind: Policy.load(tiny_runs / kind, encoder=encoder) for kind in kinds}
 
 
 @pytest.fixture(scope="module")
 def app_server(tiny_runs, encoder, tmp_path_factory):
     """The real app (LILAC and LILA on the tiny runs) served by uvicorn on a free local port."""
-    import uvicorn
-
-    from lilac.app.server import create_app
-    from lilac.commands.app import WS_MAX_BYTES
-    from lilac.runtime.policy import Policy
+    from lilac.app.server import AppConfig, create_app
     from lilac.runtime.session import Session
 
-    policies = {kind: Policy.load(tiny_runs / kind, encoder=encoder) for kind in ("lilac", "lila")}
-    app = create_app(Session(policies), tmp_path_factory.mktemp("recorded") / "data", 480, 360)
-    config = uvicorn.Config(app, host="127.0.0.1", port=0, ws_max_size=WS_MAX_BYTES, log_level="warning")
-    server = uvicorn.Server(config)
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.time() + 30
-    while not server.started and time.time() < deadline:
-        time.sleep(0.05)
-    port = server.servers[0].sockets[0].getsockname()[1]
-    yield {"url": f"http://127.0.0.1:{port}", "ws": f"ws://127.0.0.1:{port}/ws", "app": app}
-    server.should_exit = True
-    thread.join(10)
+    session = Session(app_policies(tiny_runs, encoder))
+    app = create_app(session, tmp_path_factory.mktemp("recorded") / "data", AppConfig(width=480, height=360))
+    with serving(app) as served:
+        yield served
+
+
+class Page:
+    """A client that behaves as the page's script does: it answers the server's pings and keeps
+    what the server sends (JSON messages queued, frames counted) for a test to read."""
+
+    def __init__(self, ws, answer_pings: bool = True):
+        self.ws, self.answer_pings = ws, answer_pings
+        self.messages: asyncio.Queue = asyncio.Queue()
+        self.frames = 0
+        self._reader = asyncio.create_task(self._read())
+
+    @classmethod
+    @contextlib.asynccontextmanager
+    async def open(cls, served: dict, origin: str | None = None, answer_pings: bool = True, **kwargs):
+        async with websockets.connect(served["ws"], origin=origin or served["origin"], **kwargs) as ws:
+            page = cls(ws, answer_pings)
+            try:
+                yield page
+            finally:
+                page._reader.cancel()
+
+    async def _read(self) -> None:
+        try:
+            async for message in self.ws:
+                if isinstance(message, bytes):
+                    self.frames += 1
+                    continue
+                decoded = json.loads(message)
+                if decoded["type"] == "ping" and self.answer_pings:
+                    await self.ws.send(json.dumps({"type": "pong", "id": decoded["id"]}))
+                self.messages.put_nowait(decoded)
+        except websockets.exceptions.ConnectionClosed:
+            pass
+
+    async def send(self, message) -> None:
+        await self.ws.send(message if isinstance(message, str | bytes) else json.dumps(message))
+
+    async def next(self, kind: str, timeout: float = 10.0) -> dict:
+        """The next message of type ``kind`` (those before it are skipped)."""
+
+        async def find():
+            while True:
+                message = await self.messages.get()
+                if message["type"] == kind:
+                    return message
+
+        return await asyncio.wait_for(find(), timeout)
+
+    async def closed(self, timeout: float = 10.0) -> bool:
+        """Whether the server closes the connection within ``timeout``."""
+        try:
+            await asyncio.wait_for(self.ws.wait_closed(), timeout)
+        except TimeoutError:
+            return False
+        return True

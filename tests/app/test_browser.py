@@ -1,6 +1,7 @@
 """The app end to end in a real headless Chromium (Debian's), driven by Playwright."""
 
 import os
+import re
 import shutil
 import time
 from pathlib import Path
@@ -54,7 +55,7 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
             ws.on_message(lambda message: server.send(message) if forward["on"] else None)
             server.on_message(lambda message: ws.send(message))
 
-        page.route_web_socket("**/ws", route)
+        page.route_web_socket(re.compile(r"/ws(\?|$)"), route)
         page.goto(app_server["url"])
         page.wait_for_function("document.getElementById('role').textContent.includes('control')")
         page.wait_for_function("document.getElementById('view').naturalWidth > 0")  # frames arrive

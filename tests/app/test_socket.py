@@ -6,6 +6,8 @@ import json
 import pytest
 import websockets
 
+from tests.app_fixtures import Page
+
 BAD_MESSAGES = [
     "not json at all",
     "[1, 2, 3]",
@@ -35,40 +37,20 @@ BAD_MESSAGES = [
 ]
 
 
-async def receive_until(ws, kind: str, timeout: float = 10.0) -> dict:
-    async def loop():
-        while True:
-            message = await ws.recv()
-            if isinstance(message, str):
-                decoded = json.loads(message)
-                if decoded["type"] == kind:
-                    return decoded
-
-    return await asyncio.wait_for(loop(), timeout)
-
-
-async def closed(ws, timeout: float = 10.0) -> bool:
-    try:
-        await asyncio.wait_for(ws.wait_closed(), timeout)
-    except TimeoutError:
-        return False
-    return True
-
-
 def test_malformed_messages_close_only_their_connection(app_server):
     async def scenario():
-        async with websockets.connect(app_server["ws"], max_size=None) as good:
-            hello = await receive_until(good, "hello")
+        async with Page.open(app_server, max_size=None) as good:
+            hello = await good.next("hello")
             assert hello["role"] == "controller" and "lilac" in hello["conditions"]
             for bad in BAD_MESSAGES:
-                async with websockets.connect(app_server["ws"], max_size=None) as ws:
-                    await receive_until(ws, "hello")
-                    await ws.send(bad)
-                    assert await closed(ws), f"the server kept a connection that sent {str(bad)[:60]!r}"
-                state = await receive_until(good, "state")  # the other client is still served
+                async with Page.open(app_server, max_size=None) as page:
+                    await page.next("hello")
+                    await page.send(bad)
+                    assert await page.closed(), f"the server kept a connection that sent {str(bad)[:60]!r}"
+                state = await good.next("state")  # the other client is still served
                 assert state["type"] == "state"
-            await good.send(json.dumps({"type": "say", "text": "x" * 10_000}))
-            reply = await receive_until(good, "reply")
+            await good.send({"type": "say", "text": "x" * 10_000})
+            reply = await good.next("reply")
             assert reply["accepted"] is False and "keep it under 200" in reply["reason"]
 
     asyncio.run(scenario())
@@ -76,18 +58,18 @@ def test_malformed_messages_close_only_their_connection(app_server):
 
 def test_one_controller_at_a_time_and_handover(app_server):
     async def scenario():
-        async with websockets.connect(app_server["ws"]) as first:
-            assert (await receive_until(first, "hello"))["role"] == "controller"
-            async with websockets.connect(app_server["ws"]) as second:
-                assert (await receive_until(second, "hello"))["role"] == "watcher"
-                await second.send(json.dumps({"type": "pop"}))
-                assert "watching" in (await receive_until(second, "error"))["message"]
-                await first.close()
-                assert (await receive_until(second, "role"))["role"] == "controller"
-                await second.send(json.dumps({"type": "reset", "task": "make-coffee"}))
-                assert "make-coffee" in (await receive_until(second, "error"))["message"]
-                await second.send(json.dumps({"type": "reset", "task": "insert-book", "seed": 9}))
-                reply = await receive_until(second, "reply")
+        async with Page.open(app_server) as first:
+            assert (await first.next("hello"))["role"] == "controller"
+            async with Page.open(app_server) as second:
+                assert (await second.next("hello"))["role"] == "watcher"
+                await second.send({"type": "pop"})
+                assert "watching" in (await second.next("error"))["message"]
+                await first.ws.close()
+                assert (await second.next("role"))["role"] == "controller"
+                await second.send({"type": "reset", "task": "make-coffee"})
+                assert "make-coffee" in (await second.next("error"))["message"]
+                await second.send({"type": "reset", "task": "insert-book", "seed": 9})
+                reply = await second.next("reply")
                 assert (reply["task"], reply["seed"]) == ("insert-book", 9)
 
     asyncio.run(scenario())
@@ -96,11 +78,10 @@ def test_one_controller_at_a_time_and_handover(app_server):
 def test_pages_from_other_sites_are_refused(app_server):
     async def scenario():
         with pytest.raises(websockets.exceptions.InvalidStatus, match="403"):
-            async with websockets.connect(app_server["ws"], origin="http://evil.example"):
+            async with Page.open(app_server, origin="http://evil.example"):
                 pass
-        host = app_server["url"].removeprefix("http://")
-        async with websockets.connect(app_server["ws"], origin=f"http://{host}") as ws:  # the app's own page
-            assert (await receive_until(ws, "hello"))["type"] == "hello"
+        async with Page.open(app_server) as page:  # the app's own page
+            assert (await page.next("hello"))["type"] == "hello"
 
     asyncio.run(scenario())
 
@@ -108,10 +89,10 @@ def test_pages_from_other_sites_are_refused(app_server):
 @pytest.mark.parametrize("text", ["", "   ", "what's the weather like"])
 def test_not_understood_comes_back_with_a_reason(app_server, text):
     async def scenario():
-        async with websockets.connect(app_server["ws"]) as ws:
-            await receive_until(ws, "hello")
-            await ws.send(json.dumps({"type": "say", "text": text}))
-            reply = await receive_until(ws, "reply")
+        async with Page.open(app_server) as page:
+            await page.next("hello")
+            await page.send({"type": "say", "text": text})
+            reply = await page.next("reply")
             assert reply["accepted"] is False and reply["reason"]
 
     asyncio.run(scenario())

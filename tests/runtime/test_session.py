@@ -1,6 +1,7 @@
 """The shared-autonomy session: watchdog, stop, conditions, recording, clean stop."""
 
 import json
+import threading
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ import pytest
 from lilac.data.dataset import load
 from lilac.data.validate import validate
 from lilac.runtime.policy import Policy
-from lilac.runtime.session import Session, SessionError
+from lilac.runtime.session import Session, SessionConfig, SessionError
 from lilac.world.sim import state_names
 
 
@@ -24,7 +25,7 @@ class Clock:
 def session(tiny_runs, encoder, sim):
     policies = {kind: Policy.load(tiny_runs / kind, encoder=encoder) for kind in ("lilac", "lila", "imitation")}
     clock = Clock()
-    s = Session(policies, sim=sim, clock=clock)
+    s = Session(policies, sim=sim, config=SessionConfig(min_episode_frames=1), clock=clock)
     s.clock_control = clock
     s.reset("open-drawer", 4, "lilac")
     return s
@@ -132,3 +133,135 @@ def test_recording_labels_the_other_way_and_corrections_already_in_force(session
     events = data.events(data.episodes[0])
     left = session.policy.stack[-1].text
     assert [(e["utterance"], e["start_frame"], e["end_frame"]) for e in events] == [(right.text, 0, 2), (left, 3, 6)]
+
+
+def lock_is_free(session) -> bool:
+    """Whether another thread could take the session lock now (the control tick's view)."""
+    result = []
+
+    def probe():
+        result.append(session.lock.acquire(timeout=0.05))
+        if result[0]:
+            session.lock.release()
+
+    thread = threading.Thread(target=probe)
+    thread.start()
+    thread.join()
+    return result[0]
+
+
+def test_input_is_aged_from_its_arrival_not_from_when_it_was_handed_over(session):
+    session.say(instruction(session))
+    assert steer(session, [1.0, 0.0], 3) > 0.001
+    # Input that arrived 0.4 s ago but was read only now (a stalled network loop) is stale.
+    session.set_input([1.0, 0.0], seq=7, arrived=session.clock_control.now - 0.4)
+    start = session.sim.tcp_pose()[0]
+    session.tick()
+    assert session.watchdog_tripped() and not session.motion_log[-1][1]  # no motion commanded
+    assert np.linalg.norm(session.sim.tcp_pose()[0] - start) < 0.001  # only the last motion settling
+    assert session.snapshot()["applied_input"] != 7
+    session.set_input([1.0, 0.0])
+    session.release_input()  # its page left: the robot holds at once
+    session.tick()
+    assert session.watchdog_tripped() and not session.motion_log[-1][1]
+
+
+def test_stop_and_the_watchdog_hold_the_gripper_too(session):
+    session.say(instruction(session))
+    opening = session.sim.gripper_opening()
+    session.say("stop")
+    session.set_input([0.0, 0.0])
+    session.press_gripper("close")
+    for _ in range(5):
+        session.tick()
+    assert abs(session.sim.gripper_opening() - opening) < 1e-4, "a close ran while stopped"
+    session.say(correction(session))  # resumes; the press made while stopped was dropped, not kept
+    steer(session, [0.0, 0.0], 5)
+    assert abs(session.sim.gripper_opening() - opening) < 1e-4
+    session.clock_control.now += 1.0  # input stale
+    session.press_gripper("close")
+    q_before = session.sim.data.qpos.copy()
+    for _ in range(5):
+        session.tick()
+    assert abs(session.sim.gripper_opening() - opening) < 1e-4, "a close ran under the watchdog"
+    assert np.abs(session.sim.data.qpos[:7] - q_before[:7]).max() < 1e-3
+    assert not any(commanded for _, commanded, _ in list(session.motion_log)[-5:])
+    session.set_input([0.0, 0.0])
+    session.press_gripper("close")
+    steer(session, [0.0, 0.0], 8)
+    assert session.sim.gripper_opening() < opening - 0.01, "with fresh input the gripper closes"
+
+
+def test_the_stack_is_limited_with_a_clear_reason(tiny_runs, encoder, sim):
+    policies = {"lilac": Policy.load(tiny_runs / "lilac", encoder=encoder)}
+    session = Session(policies, sim=sim, config=SessionConfig(max_stack=4))
+    session.reset("open-drawer", 1)
+    session.say(instruction(session))
+    for _ in range(4):
+        assert session.say(correction(session))["accepted"]
+    reply = session.say(correction(session))
+    assert not reply["accepted"] and "stack is full (4 corrections)" in reply["reason"]
+    assert len(session.snapshot()["stack"]) == 4
+    session.pop()
+    assert session.say(correction(session))["accepted"]
+
+
+def test_slow_work_runs_outside_the_lock(session, tmp_path, monkeypatch):
+    from lilac.data import recorder as recorder_module
+    from lilac.runtime import recording as recording_module
+
+    seen = {}
+    session.say(instruction(session))
+    index = session.policies["lila"].index
+    real_match, real_open, real_commit = index.match, recorder_module.Recorder.open, recording_module.Recording.commit
+
+    def match(text):
+        seen["match"] = lock_is_free(session)
+        return real_match(text)
+
+    def open_(*args, **kwargs):
+        seen["open"] = lock_is_free(session)
+        return real_open(*args, **kwargs)
+
+    def commit(self, episode):
+        seen["commit"] = lock_is_free(session)
+        return real_commit(self, episode)
+
+    monkeypatch.setattr(index, "match", match)
+    monkeypatch.setattr(recorder_module.Recorder, "open", open_)
+    monkeypatch.setattr(recording_module.Recording, "commit", commit)
+    session.start_recording(tmp_path / "r")
+    steer(session, [1.0, 0.0], 3)
+    session.reset(condition="lila")  # re-matches the instruction with LILA's words, commits the episode
+    assert session.policy.instruction is not None
+    assert seen == {"match": True, "open": True, "commit": True}
+    assert load(tmp_path / "r").episodes[0]["length"] == 3
+
+
+def test_record_mode_limits_short_episodes_and_disk_space(tiny_runs, encoder, sim, tmp_path):
+    policies = {"lilac": Policy.load(tiny_runs / "lilac", encoder=encoder)}
+    clock = Clock()
+    session = Session(policies, sim=sim, config=SessionConfig(min_episode_frames=5), clock=clock)
+    session.clock_control = clock
+    session.reset("open-drawer", 2)
+    session.say(instruction(session))
+    session.start_recording(tmp_path / "r")
+    steer(session, [1.0, 0.0], 3)
+    session.reset()  # a 3-frame episode: not saved
+    steer(session, [1.0, 0.0], 6)
+    assert session.stop_recording() == 0
+    assert [e["length"] for e in load(tmp_path / "r").episodes] == [6]
+    assert any("3 frames, under the 5-frame minimum" in m for m in session.messages)
+
+    full = Session(policies, sim=sim, config=SessionConfig(min_free_mb=1e12), clock=clock)
+    with pytest.raises(SessionError, match="not recording: .* MB free on the record disk, under the"):
+        full.start_recording(tmp_path / "r2")
+    assert not (tmp_path / "r2").exists()
+    # Space running out while recording: the episode is saved, then recording stops, saying why.
+    session.start_recording(tmp_path / "r")
+    session.config = SessionConfig(min_episode_frames=1, min_free_mb=1e12)
+    steer(session, [1.0, 0.0], 2)
+    session.reset()
+    assert session.snapshot()["recording"] is False
+    assert any(m.startswith("recording stopped:") for m in session.messages)
+    assert len(load(tmp_path / "r").episodes) == 2

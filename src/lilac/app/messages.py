@@ -1,9 +1,10 @@
 """Every message a page may send, validated before anything acts on it.
 
 A message is one JSON object of at most ``MAX_BYTES`` with a ``type`` and that type's fields, of
-the right JSON types and ranges. Anything else raises ``MessageError``; the server then closes
-that one connection. An over-long *utterance* is not malformed: it reaches the language layer,
-which refuses it with a one-line reason, as the page deserves.
+the right JSON types and ranges (``pong`` answers the server's ``ping``, echoing its id). Anything
+else raises ``MessageError``; the server then closes that one connection. An over-long
+*utterance* is not malformed: it reaches the language layer, which refuses it with a one-line
+reason, as the page deserves.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import math
 MAX_TEXT = 12_000  # characters; the language layer refuses anything over 200 with a reason
 MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON escapes them
 SEED_LIMIT = 2**32
+PING_LIMIT = 2**31  # ping ids the server draws
 
 
 class MessageError(ValueError):
@@ -101,4 +103,10 @@ def parse(raw: str | bytes) -> dict:
     if kind == "pop":
         _fields(message, set())
         return {"type": kind}
+    if kind == "pong":
+        _fields(message, {"id"})
+        ping = message.get("id")
+        if isinstance(ping, bool) or not isinstance(ping, int) or not 0 <= ping < PING_LIMIT:
+            raise MessageError(f"a pong's id must be an integer in [0, {PING_LIMIT})")
+        return {"type": kind, "id": ping}
     raise MessageError(f"unknown message type {kind[:40]!r}")

@@ -4,90 +4,132 @@ Threads: the control loop (10 Hz, ``runtime.loop``), the frame streamer (``frame
 asyncio event loop for the network. Clients never touch the robot directly: their validated
 messages become ``Session`` calls, which the control loop applies on its next tick.
 
-Only pages served from this host may connect (the Origin header is checked: browsers let any
-site open a WebSocket to 127.0.0.1). One client controls at a time (the first to connect); the
-others watch and are told so when they try to steer. When the controller leaves, the
-longest-waiting watcher takes over. A malformed or oversized message closes the connection that
-sent it and nothing else.
+Safe to put a robot behind (see docs/app.md for the numbers):
+- only this machine's pages with this run's token get in (``access``);
+- each connection's reader drains its socket and hands the newest stick value to the session at
+  once (no lock, no queue: no backlog can form), dated by when it may have arrived
+  (``limits.LoopMonitor``), so input read late is stale, never fresh; everything else a page asks
+  goes to that page's own worker, so a slow request never delays its stick;
+- every message type is rate-limited per connection; a connection over a limit is closed;
+- sends are bounded and pages are pinged: a page that stops reading is dropped and loses control
+  (``clients``);
+- requests that take time (an utterance's encoder pass, a reset, record mode) run in threads,
+  and the session does their slow parts outside the lock the control tick needs.
 
-Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick), ``reply`` and
-``error``; binary messages are JPEG frames of the live view.
+Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick), ``reply``,
+``error`` and ``ping``; binary messages are JPEG frames of the live view.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
+import json
+import time
 from contextlib import asynccontextmanager
+from dataclasses import dataclass
 from pathlib import Path
-from urllib.parse import urlparse
 
-from fastapi import FastAPI, WebSocket, WebSocketDisconnect
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi import FastAPI, WebSocket
+from fastapi.responses import FileResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
+from lilac.app.access import POLICY_VIOLATION, AccessGuard, allowed_hosts, new_token
+from lilac.app.clients import COMMANDS_WAITING, Client, Hub
 from lilac.app.frames import FrameStreamer
+from lilac.app.limits import LoopMonitor
 from lilac.app.messages import MessageError, parse
 from lilac.runtime.loop import ControlLoop
 from lilac.runtime.session import Session, SessionError
 from lilac.world.tasks import TASKS
 
 STATIC = Path(__file__).parent / "static"
-FRAME_SECONDS = 0.04  # how often each client's sender looks for a new frame
-POLICY_VIOLATION = 1008
+TRY_AGAIN_LATER = 1013
+REAP_SECONDS = 0.1  # how often pages are checked for unanswered pings
 
 
-class Hub:
-    """Who is connected, who controls, and the latest state every sender shares."""
+@dataclass(frozen=True)
+class AppConfig:
+    """The app server's view size, its access rules and its limits."""
 
-    def __init__(self):
-        self.clients: list[WebSocket] = []
-        self.state: dict = {}
-        self.ticked = asyncio.Event()  # set by the control thread after every tick
-        self.changed = asyncio.Event()  # set when a new state is ready, then replaced
+    width: int = 640
+    height: int = 480
+    hz: float = 10.0
+    """Control rate."""
+    host: str = "127.0.0.1"
+    """The address served: besides the loopback names, the only name accepted in the Host header."""
+    token: str | None = None
+    """The access token of the page's URL (None: a new random one each run)."""
+    max_clients: int = 32
+    """Pages connected at once; one more is told to try again later."""
+    max_connections: int = 128
+    """TCP connections of any kind; one more gets a 503."""
+    header_seconds: float = 5.0
+    """A request that has not sent its headers within this is closed."""
+    ping_seconds: float = 0.5
+    """How often each page is pinged."""
+    pong_timeout: float = 1.5
+    """A page that has not answered a ping within this is dropped (and loses control)."""
+    send_timeout: float = 1.0
+    """A page that does not take one message within this is dropped."""
+    outbox_limit: int = 64
+    """Replies that may wait for one page; one more drops it."""
 
-    @property
-    def controller(self) -> WebSocket | None:
-        return self.clients[0] if self.clients else None
 
+def create_app(session: Session, record_dir: Path, config: AppConfig | None = None) -> FastAPI:
+    config = config or AppConfig()
+    token = config.token or new_token()
+    record_dir = Path(record_dir)
+    hub = Hub(session.release_input)
+    monitor = LoopMonitor()
+    loop = ControlLoop(session.tick, config.hz, on_error=lambda exc: session.messages.append(f"tick failed: {exc}"))
+    streamer = FrameStreamer(session, config.width, config.height)
+    ticked = asyncio.Event()  # set (from the control thread) after every tick
 
-def create_app(session: Session, record_dir: Path, width: int = 640, height: int = 480, hz: float = 10.0) -> FastAPI:
-    hub = Hub()
-    loop = ControlLoop(session.tick, hz, on_error=lambda exc: session.messages.append(f"tick failed: {exc}"))
-    streamer = FrameStreamer(session, width, height)
+    def public(text: str) -> str:
+        """Text for a page: the record folder by its name, not its absolute path."""
+        for path in {str(record_dir.resolve()), str(record_dir.absolute())}:
+            text = text.replace(path, record_dir.name)
+        return text.replace(str(Path.home()), "~")
 
     async def refresh_state() -> None:
         """After every tick: one snapshot for all clients, and wake their senders."""
         while True:
-            await hub.ticked.wait()
-            hub.ticked.clear()
+            await ticked.wait()
+            ticked.clear()
             try:
                 snapshot = await run_in_threadpool(session.snapshot)
             except Exception as exc:  # keep serving; the page shows the last good state
                 session.messages.append(f"state failed: {exc}")
                 continue
-            hub.state = {"type": "state", **snapshot, "loop": loop.stats()}
-            hub.changed.set()
-            hub.changed = asyncio.Event()
+            snapshot["messages"] = [public(m) for m in snapshot["messages"]]
+            hub.publish(json.dumps({"type": "state", **snapshot, "loop": loop.stats(), "seq": hub.seq + 1}))
+
+    async def reap() -> None:
+        while True:
+            await asyncio.sleep(REAP_SECONDS)
+            hub.reap(time.monotonic())
 
     @asynccontextmanager
     async def lifespan(_: FastAPI):
         events = asyncio.get_running_loop()
-        loop.after_tick = lambda: events.call_soon_threadsafe(hub.ticked.set)
+        loop.after_tick = lambda: events.call_soon_threadsafe(ticked.set)
         loop.start()
         streamer.start()
-        refresher = asyncio.create_task(refresh_state())
+        tasks = [asyncio.create_task(job) for job in (refresh_state(), reap(), monitor.run())]
         try:
             yield
         finally:
-            refresher.cancel()
+            for task in tasks:
+                task.cancel()
             loop.stop()
             streamer.stop()
             session.close()
 
-    app = FastAPI(title="lilac", lifespan=lifespan)
+    app = FastAPI(title="lilac", lifespan=lifespan, docs_url=None, redoc_url=None, openapi_url=None)
+    app.add_middleware(AccessGuard, token=token, hosts=allowed_hosts(config.host))
     app.state.session, app.state.loop, app.state.streamer, app.state.hub = session, loop, streamer, hub
+    app.state.config, app.state.token, app.state.monitor = config, token, monitor
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     @app.get("/")
@@ -95,14 +137,13 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
         return FileResponse(STATIC / "index.html")
 
     @app.get("/api/state")
-    async def state() -> JSONResponse:
-        return JSONResponse(hub.state or {"type": "state", **session.snapshot()})
+    async def state() -> Response:
+        text = hub.state_text or json.dumps({"type": "state", **await run_in_threadpool(session.snapshot)})
+        return Response(text, media_type="application/json")
 
     def handle(message: dict) -> dict | None:
+        """A page's request other than the stick (in a worker thread)."""
         kind = message["type"]
-        if kind == "input":
-            session.set_input(message["z"], message["seq"])
-            return None
         if kind == "gripper":
             session.press_gripper(message["command"])
             return None
@@ -113,74 +154,86 @@ def create_app(session: Session, record_dir: Path, width: int = 640, height: int
         if kind == "reset":
             session.reset(message["task"], message["seed"], message["condition"])
             return {"type": "reply", "act": "reset", "task": session.task, "seed": session.seed}
+        reply = {"type": "reply", "act": "record", "recording": message["on"], "dataset": record_dir.name}
         if message["on"]:
             session.start_recording(record_dir)
-            return {"type": "reply", "act": "record", "recording": True, "dataset": str(record_dir)}
-        episode = session.stop_recording()
-        return {"type": "reply", "act": "record", "recording": False, "episode": episode, "dataset": str(record_dir)}
+            return reply
+        return {**reply, "episode": session.stop_recording()}
 
-    async def send(ws: WebSocket) -> None:
-        """Each new state as soon as it exists; the newest frame, looked for every FRAME_SECONDS."""
-        last_tick, last_frame = None, 0
-        with contextlib.suppress(WebSocketDisconnect, RuntimeError, ConnectionError):
-            while True:
-                if hub.state and hub.state["tick"] != last_tick:
-                    last_tick = hub.state["tick"]
-                    await ws.send_json(hub.state)
-                seq, frame = streamer.latest
-                if seq != last_frame and frame:
-                    last_frame = seq
-                    await ws.send_bytes(frame)
-                with contextlib.suppress(TimeoutError):
-                    await asyncio.wait_for(hub.changed.wait(), FRAME_SECONDS)
+    watching = {"type": "error", "message": "watching: another page controls the robot"}
 
-    def hello(ws: WebSocket) -> dict:
-        role = "controller" if hub.controller is ws else "watcher"
-        return {"type": "hello", "role": role, "tasks": list(TASKS), "conditions": list(session.policies)}
+    async def read(client: Client) -> None:
+        """Drain the socket: the stick straight to the session, requests to the worker."""
+        while True:
+            raw = await client.ws.receive()
+            if raw["type"] == "websocket.disconnect":
+                client.drop(1000, "left", listening=False)
+                return
+            arrived = session.clock() - monitor.max_unread_wait()
+            try:
+                message = parse(raw["text"] if raw.get("text") is not None else raw.get("bytes") or b"")
+            except MessageError as exc:
+                client.drop(POLICY_VIOLATION, str(exc))
+                return
+            kind = message["type"]
+            if not client.limiter.allow(kind):
+                client.drop(POLICY_VIOLATION, f"too many messages: {client.limiter.describe(kind)}")
+                return
+            if kind == "pong":
+                client.answered(message["id"])
+            elif client is not hub.controller:
+                client.post(watching)
+            elif kind == "input":
+                session.set_input(message["z"], message["seq"], arrived)
+            elif client.commands.full():
+                client.drop(POLICY_VIOLATION, f"over {COMMANDS_WAITING} requests waiting")
+                return
+            else:
+                client.commands.put_nowait(message)
+
+    async def work(client: Client) -> None:
+        """This page's requests, one at a time, in order."""
+        while True:
+            message = await client.commands.get()
+            if client is not hub.controller:
+                client.post(watching)
+                continue
+            try:
+                reply = await run_in_threadpool(handle, message)
+            except (SessionError, ValueError) as exc:
+                reply = {"type": "error", "message": public(str(exc))}
+            if reply:
+                client.post(reply)
 
     @app.websocket("/ws")
     async def socket(ws: WebSocket) -> None:
-        origin = ws.headers.get("origin")
-        if origin and urlparse(origin).netloc != ws.headers.get("host"):
-            await ws.close(code=POLICY_VIOLATION)  # another site's page: browsers let it try, we do not
-            return
         await ws.accept()
-        sender = None
+        if len(hub.clients) >= config.max_clients:
+            await ws.close(code=TRY_AGAIN_LATER, reason=f"{config.max_clients} pages are connected; try again later")
+            return
+        client = Client(ws, config, hub.leave)
+        role = hub.join(client)
+        client.post({"type": "hello", "role": role, "tasks": list(TASKS), "conditions": list(session.policies)})
+        jobs = [asyncio.create_task(job) for job in (read(client), client.pump(hub, streamer), work(client))]
+        for job in jobs:
+            job.add_done_callback(lambda done: _ended(done, client, session))
         try:
-            hub.clients.append(ws)
-            await ws.send_json(hello(ws))
-            sender = asyncio.create_task(send(ws))
-            while True:
-                raw = await ws.receive()
-                if raw["type"] == "websocket.disconnect":
-                    break
-                try:
-                    message = parse(raw["text"] if raw.get("text") is not None else raw.get("bytes") or b"")
-                except MessageError as exc:
-                    reason = str(exc).encode("ascii", "replace")[:120].decode()  # a close reason fits 123 bytes
-                    await ws.close(code=POLICY_VIOLATION, reason=reason)
-                    break
-                if ws is not hub.controller:
-                    await ws.send_json({"type": "error", "message": "watching: another page controls the robot"})
-                    continue
-                try:
-                    reply = await run_in_threadpool(handle, message)
-                except (SessionError, ValueError) as exc:
-                    reply = {"type": "error", "message": str(exc)}
-                if reply:
-                    await ws.send_json(reply)
-        except (WebSocketDisconnect, RuntimeError):
-            pass
-        except Exception as exc:  # anything unforeseen ends this connection, never the server
-            session.messages.append(f"connection dropped: {type(exc).__name__}")
+            await client.gone.wait()
         finally:
-            if sender is not None:
-                sender.cancel()
-            was_controller = hub.controller is ws
-            if ws in hub.clients:
-                hub.clients.remove(ws)
-            if was_controller and hub.controller is not None:
-                with contextlib.suppress(Exception):
-                    await hub.controller.send_json({"type": "role", "role": "controller"})
+            for job in jobs:
+                job.cancel()
+            await asyncio.gather(*jobs, return_exceptions=True)
+            hub.leave(client)
+            await client.close()
 
     return app
+
+
+def _ended(job: asyncio.Task, client: Client, session: Session) -> None:
+    """A connection's reader, sender or worker ended: anything unforeseen drops that page, never the server."""
+    if job.cancelled() or client.gone.is_set():
+        return
+    exc = job.exception()
+    if exc is not None:
+        session.messages.append(f"connection dropped: {type(exc).__name__}")
+    client.drop(1011, "server error" if exc is not None else "done", listening=exc is not None)

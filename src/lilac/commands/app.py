@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
-
-WS_MAX_BYTES = 1 << 20  # the server refuses bigger frames outright; messages.MAX_BYTES applies below
 
 
 @dataclass
@@ -15,12 +14,15 @@ class ServeArgs:
     run: tuple[Path, ...] = (Path("out/runs/lilac"),)
     """Run directories (--run A B C); each one's model kind (imitation, lila, lilac) is its condition."""
     host: str = "127.0.0.1"
-    """Interface to bind (127.0.0.1: this machine only)."""
+    """Interface to bind (127.0.0.1: this machine only). Pages must name it, or a loopback name, as
+    their host; to serve other machines give the address they will use (not 0.0.0.0)."""
     port: int = 8000
     record_dir: Path = Path("out/recorded")
     """Dataset that record mode appends to (created if missing)."""
     width: int = 640
     height: int = 480
+    token: str | None = None
+    """Access token of the printed URL (default: a new random one each run)."""
 
 
 @dataclass
@@ -34,32 +36,40 @@ class DemoArgs:
     host: str = "127.0.0.1"
     port: int = 8000
     record_dir: Path = Path("out/recorded")
+    token: str | None = None
+    """Access token of the printed URL (default: a new random one each run)."""
 
 
 def serve(args: ServeArgs) -> int:
-    import uvicorn
-
-    from lilac.app.server import create_app
+    from lilac.app.server import AppConfig, create_app
+    from lilac.app.serving import bind, public_url, uvicorn_server
     from lilac.language.encoder import CachedEncoder, SentenceEncoder
     from lilac.runtime.policy import Policy
     from lilac.runtime.session import Session
 
     if not 0 < args.port < 65536:
         raise ValueError(f"--port must be in 1..65535, got {args.port}")
+    if args.token is not None and not re.fullmatch(r"[A-Za-z0-9_-]{16,200}", args.token):
+        raise ValueError("--token must be 16 to 200 ASCII letters, digits, '-' or '_'")
     for run in args.run:
         if not (run / "config.json").exists():
             raise FileNotFoundError(f"{run}: no trained run (train one with `lilac train`, or run `lilac demo`)")
-    encoder = CachedEncoder(SentenceEncoder())
-    policies = {}
-    for run in args.run:
-        policy = Policy.load(run, encoder=encoder)
-        if policy.kind in policies:
-            raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
-        policies[policy.kind] = policy
-    session = Session(policies)
-    app = create_app(session, args.record_dir, args.width, args.height)
-    print(f"lilac app: http://{args.host}:{args.port}/  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
-    uvicorn.run(app, host=args.host, port=args.port, ws_max_size=WS_MAX_BYTES, log_level="warning")
+    sock = bind(args.host, args.port)  # first: a port clash fails here, before any URL is printed
+    try:
+        encoder = CachedEncoder(SentenceEncoder())
+        policies = {}
+        for run in args.run:
+            policy = Policy.load(run, encoder=encoder)
+            if policy.kind in policies:
+                raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
+            policies[policy.kind] = policy
+        config = AppConfig(width=args.width, height=args.height, host=args.host, token=args.token)
+        app = create_app(Session(policies), args.record_dir, config)
+        url = public_url(args.host, sock.getsockname()[1], app.state.token)
+        print(f"lilac app: {url}  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
+        uvicorn_server(app).run(sockets=[sock])
+    finally:
+        sock.close()
     return 0
 
 
@@ -78,4 +88,4 @@ def demo(args: DemoArgs) -> int:
         if not (args.runs / model / "config.json").exists():
             train(args.data, args.runs / model, TrainConfig(model=model))
     runs = tuple(args.runs / m for m in ("lilac", "lila", "imitation") if (args.runs / m / "config.json").exists())
-    return serve(ServeArgs(run=runs, host=args.host, port=args.port, record_dir=args.record_dir))
+    return serve(ServeArgs(run=runs, host=args.host, port=args.port, record_dir=args.record_dir, token=args.token))

@@ -112,7 +112,12 @@ class Recorder:
     # --- opening ----------------------------------------------------------------------------
     @classmethod
     def open(cls, root: str | Path, state_names: tuple[str, ...], fps: int = schema.FPS) -> Recorder:
-        """Create a dataset, or open an existing one to append (its state names must match)."""
+        """Create a dataset, or open an existing one to append (its state names must match).
+
+        Opening takes constant time, whatever the dataset's size: the metadata's totals are
+        trusted when a few file checks confirm them. Only after a writer died between committing
+        an episode and updating the metadata are the committed episodes read to recount them.
+        """
         from lilac.data.dataset import committed_episodes, read_info, read_tasks
 
         root = Path(root)
@@ -122,10 +127,17 @@ class Recorder:
                 raise DatasetError(f"{root}: its state names differ from this world's; refusing to append")
             if info["fps"] != fps:
                 raise DatasetError(f"{root}: recorded at {info['fps']} fps, not {fps}")
-            rows = committed_episodes(root)
             stats_path = root / "meta" / "stats.json"
             stats = json.loads(stats_path.read_text()) if stats_path.exists() else {}
             saved = {k: {f: v[f] for f in ("count", "sum", "sumsq", "min", "max")} for k, v in stats.items()}
+            if _totals_current(root, info, saved):
+                leftover = schema.data_path(info["total_episodes"])
+                if (root / leftover).exists():
+                    warnings.warn(
+                        f"{root}: {leftover} was never committed (writer interrupted); replacing it", stacklevel=2
+                    )
+                return cls(root, state_names, fps, info, read_tasks(root), saved)
+            rows = committed_episodes(root)
             if saved and sum(r["length"] for r in rows) != saved.get("action", {}).get("count", 0):
                 saved = _recount(root, rows)  # a writer died after committing, before updating stats
             rec = cls(root, state_names, fps, info, read_tasks(root), saved)
@@ -297,6 +309,18 @@ class Recorder:
         self._info["splits"] = {"train": f"0:{self._info['total_episodes']}"}
         atomic_write_bytes(self.root / "meta" / "info.json", json.dumps(self._info, indent=2).encode())
         atomic_write_bytes(self.root / "meta" / "stats.json", json.dumps(self._stats.as_json()).encode())
+
+
+def _totals_current(root: Path, info: dict, saved: dict) -> bool:
+    """Whether ``info.json``'s totals are what is committed, in constant time: the last episode they
+    count is committed, the next one is not, and ``stats.json`` counts their frames."""
+    total, frames = info.get("total_episodes"), info.get("total_frames")
+    if not isinstance(total, int) or not isinstance(frames, int) or total < 0:
+        return False
+    last_committed = total == 0 or (root / schema.episode_path(total - 1)).exists()
+    next_uncommitted = not (root / schema.episode_path(total)).exists()
+    counted = saved.get("action", {}).get("count", 0) == frames if saved else frames == 0
+    return last_committed and next_uncommitted and counted
 
 
 def _recount(root: Path, rows: list[dict]) -> dict:

@@ -1,7 +1,8 @@
 // The page: shows the live view and state, and sends the stick, the buttons and utterances.
 // The robot runs on the server at 10 Hz; this page only sends the latest input every 50 ms, so
 // typing, a slow frame or a lost message never blocks it (the server's watchdog holds the robot
-// if input stops arriving).
+// if input stops arriving). The server pings the page and drops it if it does not answer (a
+// stalled page must not keep control); the access token of this page's URL opens the socket.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
@@ -18,8 +19,11 @@ let gamepadButtons = [];
 let frameUrl = null;
 const shown = { task: null, condition: null }; // what the server last said, so a choice in progress is kept
 
+const TOKEN = new URLSearchParams(location.search).get("token") || "";
+
 function connect() {
-  ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
+  const scheme = location.protocol === "https:" ? "wss" : "ws";
+  ws = new WebSocket(`${scheme}://${location.host}/ws?token=${encodeURIComponent(TOKEN)}`);
   ws.binaryType = "blob";
   ws.onopen = () => setPill("connection", "connected", true);
   ws.onclose = (event) => {
@@ -29,7 +33,8 @@ function connect() {
   ws.onmessage = (event) => {
     if (event.data instanceof Blob) return showFrame(event.data);
     const message = JSON.parse(event.data);
-    if (message.type === "hello") hello(message);
+    if (message.type === "ping") send({ type: "pong", id: message.id });
+    else if (message.type === "hello") hello(message);
     else if (message.type === "role") setRole(message.role);
     else if (message.type === "state") showState(message);
     else if (message.type === "reply") showReply(message);
