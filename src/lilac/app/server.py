@@ -112,7 +112,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
 
     @asynccontextmanager
     async def lifespan(_: FastAPI):
-        events = asyncio.get_running_loop()
+        events = app.state.event_loop = asyncio.get_running_loop()
         loop.after_tick = lambda: events.call_soon_threadsafe(ticked.set)
         loop.start()
         streamer.start()
@@ -129,7 +129,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
     app = FastAPI(title="lilac", lifespan=lifespan, docs_url=None, redoc_url=None, openapi_url=None)
     app.add_middleware(AccessGuard, token=token, hosts=allowed_hosts(config.host))
     app.state.session, app.state.loop, app.state.streamer, app.state.hub = session, loop, streamer, hub
-    app.state.config, app.state.token, app.state.monitor = config, token, monitor
+    app.state.config, app.state.token, app.state.monitor, app.state.record_dir = config, token, monitor, record_dir
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     @app.get("/")
