@@ -33,6 +33,7 @@ def serving(app):
             "port": port,
             "token": token,
             "app": app,
+            "server": server,
         }
     finally:
         server.should_exit = True

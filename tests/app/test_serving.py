@@ -34,11 +34,11 @@ def test_a_port_clash_fails_in_one_line_and_prints_no_url(tiny_runs):
 
 @pytest.fixture(scope="module")
 def small_server(tiny_runs, encoder, tmp_path_factory):
-    """The app with small limits: 6 connections, 2 pages, 1 s for a request's headers."""
+    """The app with small limits: 6 connections, 2 pages, 2 s for a request's headers."""
     from lilac.app.server import AppConfig, create_app
     from lilac.runtime.session import Session
 
-    config = AppConfig(width=160, height=120, max_connections=6, max_clients=2, header_seconds=1.0)
+    config = AppConfig(width=160, height=120, max_connections=6, max_clients=2, header_seconds=2.0)
     app = create_app(Session(app_policies(tiny_runs, encoder)), tmp_path_factory.mktemp("rec") / "d", config)
     with serving(app) as served:
         yield served
@@ -57,21 +57,25 @@ def test_connections_are_capped_and_half_sent_requests_time_out(small_server):
         sock = socket.create_connection(("127.0.0.1", port), timeout=10)
         sock.sendall(b"GET / HTTP/1.1\r\nHo")  # and never the rest
         half.append(sock)
-    time.sleep(0.2)
+    connections = small_server["server"].server_state.connections
+    deadline = time.monotonic() + 5
+    while len(connections) < 6 and time.monotonic() < deadline:
+        time.sleep(0.02)
     assert get(port, small_server["token"]) == 503  # over the cap: refused at once
     started = time.monotonic()
     for sock in half:
         assert sock.recv(100) == b""  # the server closes each one at its header deadline
         sock.close()
-    assert time.monotonic() - started < 5
+    assert time.monotonic() - started < 6
     assert get(port, small_server["token"]) == 200
 
 
-def test_pages_are_capped(small_server):
+def test_pages_are_capped_and_frames_are_not_compressed(small_server):
     async def scenario():
         async with Page.open(small_server) as first, Page.open(small_server) as second:
             await first.next("hello")
             await second.next("hello")
+            assert "Sec-WebSocket-Extensions" not in first.ws.response.headers  # deflate offered, declined
             async with Page.open(small_server) as third:
                 assert await third.closed()
                 assert third.ws.close_code == 1013 and "try again later" in third.ws.close_reason
