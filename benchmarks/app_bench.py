@@ -13,9 +13,10 @@ at 20 Hz and answering pings, as the page's script does) under four loads:
 In each, ``--trials`` times: steer for 1.5 s, stop sending, and read the session's per-tick
 motion log (``hold_times``): when the last tick that commanded motion ran, when the motion it
 commanded ended (*zero commanded motion*), when the next tick (commanding none) ran, and when the
-hand came to rest (TCP under 2 mm/s from then on), each from the moment the last input was sent. Latency is measured as before: on the
-server, the age of the input each tick acts on; end to end, from sending an input to receiving
-the first state that applied it. Prints one JSON object; quote medians and maxima.
+hand came to rest (TCP under 2 mm/s from then on), each from the moment the last input was sent.
+Latency: on the server, the age of the input each tick acts on (from when it may have arrived);
+end to end, from sending an input to receiving the first state that applied it. Prints one JSON
+object; quote medians and maxima.
 
     .venv/bin/python benchmarks/app_bench.py --runs out/runs --clients 200
 """
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import multiprocessing
 import tempfile
@@ -32,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import websockets
 
 REST_STEP = 0.0002  # m in one 100 ms tick: under 2 mm/s the hand is at rest
 STEER_SECONDS, SILENT_SECONDS = 1.5, 1.2
@@ -39,7 +42,6 @@ STEER_SECONDS, SILENT_SECONDS = 1.5, 1.2
 
 def watchers(ws_url: str, origin: str, count: int, ready, stop) -> None:
     """``count`` watching pages (run in their own process): read everything, answer pings."""
-    import websockets
 
     async def page() -> None:
         async with websockets.connect(ws_url, origin=origin, max_size=None) as ws:
@@ -70,19 +72,20 @@ class Controller:
         self.reader = asyncio.create_task(self._read())
 
     async def _read(self) -> None:
-        async for message in self.ws:
-            if isinstance(message, bytes):
-                self.frames += 1
-                continue
-            decoded = json.loads(message)
-            if decoded["type"] == "ping":
-                await self.ws.send(json.dumps({"type": "pong", "id": decoded["id"]}))
-            elif decoded["type"] == "state" and decoded["applied_input"] > self.applied:
-                now = time.perf_counter()
-                for seq in range(self.applied + 1, decoded["applied_input"] + 1):
-                    if seq in self.sent:
-                        self.latencies.append((now - self.sent.pop(seq)) * 1e3)
-                self.applied = decoded["applied_input"]
+        with contextlib.suppress(websockets.exceptions.ConnectionClosed):  # the flood phase ends it
+            async for message in self.ws:
+                if isinstance(message, bytes):
+                    self.frames += 1
+                    continue
+                decoded = json.loads(message)
+                if decoded["type"] == "ping":
+                    await self.ws.send(json.dumps({"type": "pong", "id": decoded["id"]}))
+                elif decoded["type"] == "state" and decoded["applied_input"] > self.applied:
+                    now = time.perf_counter()
+                    for seq in range(self.applied + 1, decoded["applied_input"] + 1):
+                        if seq in self.sent:
+                            self.latencies.append((now - self.sent.pop(seq)) * 1e3)
+                    self.applied = decoded["applied_input"]
 
     async def send_input(self, z) -> float:
         self.seq += 1
@@ -144,8 +147,6 @@ def main() -> None:
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
     args = parser.parse_args()
-
-    import websockets
 
     from lilac.app.server import AppConfig, create_app
     from lilac.app.serving import bind, uvicorn_server
