@@ -57,8 +57,10 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
 
         page.route_web_socket(re.compile(r"/ws(\?|$)"), route)
         page.goto(app_server["url"])
-        page.wait_for_function("document.getElementById('role').textContent.includes('control')")
-        page.wait_for_function("document.getElementById('view').naturalWidth > 0")  # frames arrive
+        # Polled from here: the page's CSP forbids the eval that wait_for_function would inject.
+        role = "document.getElementById('role').textContent"
+        wait_for(page, lambda: "control" in page.evaluate(role), timeout=30, what="control")
+        wait_for(page, lambda: page.evaluate("document.getElementById('view').naturalWidth") > 0, what="frames")
 
         state = lambda: page.evaluate("window.lilacState")  # noqa: E731
         page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))

@@ -82,7 +82,7 @@ class ControlLoop:
     def stats(self) -> dict:
         """Median and p99 tick period and duration so far, in milliseconds."""
         periods, durations = np.asarray(self.periods) * 1e3, np.asarray(self.durations) * 1e3
-        if len(periods) == 0:
+        if len(periods) == 0 or len(durations) == 0:  # (just after reset_stats, mid-tick)
             return {"ticks": len(durations), "skipped": self.skipped}
         return {
             "ticks": len(durations),
