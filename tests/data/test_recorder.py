@@ -125,3 +125,28 @@ def test_writer_killed_mid_episode(tmp_path):
     assert [e["length"] for e in data.episodes] == [3, 4]
     assert not (data.states == 9).any()
     assert os.path.exists(root / "meta" / "info.json")
+
+
+def test_opening_trusts_current_metadata_and_recounts_when_it_lags(tmp_path, monkeypatch):
+    root = tmp_path / "ds"
+    rec = Recorder.open(root, NAMES)
+    _episode(rec, 3)
+    _episode(rec, 4)
+    reads = []
+    real_read = recorder_module.pq.read_table
+    monkeypatch.setattr(recorder_module.pq, "read_table", lambda path, *a, **k: reads.append(path) or real_read(path))
+    again = Recorder.open(root, NAMES)  # metadata current: no episode or data file is read
+    assert again.num_episodes == 2 and all(p.name == "tasks.parquet" for p in reads)
+    monkeypatch.setattr(recorder_module.pq, "read_table", real_read)
+
+    def killed(self):
+        raise KeyboardInterrupt  # the writer stops after committing the row, before the metadata
+
+    monkeypatch.setattr(Recorder, "_write_meta", killed)
+    with pytest.raises(KeyboardInterrupt):
+        _episode(again, 5)
+    monkeypatch.undo()
+    reopened = Recorder.open(root, NAMES)  # info.json says 2 episodes; 3 are committed
+    assert reopened.num_episodes == 3
+    assert _episode(reopened, 2) == 3  # appended after the third, which is untouched
+    assert [e["length"] for e in load(root).episodes] == [3, 4, 5, 2]
