@@ -239,7 +239,7 @@ def test_record_on_with_a_thousand_episodes_skips_no_tick(app_server):
             await instruct(page, session)
             steering = asyncio.create_task(steer(page, 2.5))
             await asyncio.sleep(0.5)
-            skipped, ticks = app.state.loop.skipped, len(session.motion_log)
+            skipped, since = app.state.loop.skipped, time.monotonic()
             with mock.patch.object(pq, "read_table", counted):
                 await page.send({"type": "record", "on": True})
                 reply = await page.next("reply")
@@ -248,7 +248,7 @@ def test_record_on_with_a_thousand_episodes_skips_no_tick(app_server):
             await page.send({"type": "record", "on": False})
             assert (await page.next("reply"))["episode"] == 1000
             assert app.state.loop.skipped == skipped, "turning record on skipped control ticks"
-            assert len(session.motion_log) > ticks
+            assert session.motion_log[-1][0] > since + 1.0  # and the loop kept ticking
 
     asyncio.run(scenario())
     assert all("tasks.parquet" in path for path in reads), reads  # no episode or data file was read

@@ -1,6 +1,7 @@
 """The WebSocket protocol: roles, replies, and a fuzz of malformed messages."""
 
 import asyncio
+import contextlib
 import json
 
 import pytest
@@ -45,7 +46,8 @@ def test_malformed_messages_close_only_their_connection(app_server):
             for bad in BAD_MESSAGES:
                 async with Page.open(app_server, max_size=None) as page:
                     await page.next("hello")
-                    await page.send(bad)
+                    with contextlib.suppress(websockets.exceptions.ConnectionClosed, ConnectionError):
+                        await page.send(bad)  # the server may cut an oversized frame off mid-send
                     assert await page.closed(), f"the server kept a connection that sent {str(bad)[:60]!r}"
                 state = await good.next("state")  # the other client is still served
                 assert state["type"] == "state"
