@@ -198,7 +198,6 @@ def test_a_stalled_controller_loses_control_and_the_next_page_takes_over(app_ser
 
 def test_record_on_with_a_thousand_episodes_skips_no_tick(app_server):
     from lilac.data.recorder import Recorder
-    from lilac.world.sim import state_names
 
     session = ready(app_server)
     app = app_server["app"]
@@ -215,10 +214,10 @@ def test_record_on_with_a_thousand_episodes_skips_no_tick(app_server):
     message = asyncio.run(refused())
     assert "not a lilac dataset" in message and str(root.parent) not in message  # no absolute paths
     (root / "notes.txt").unlink()
-    names = state_names()
+    names, robot_type = session.robot.state_names, session.robot.robot_type
     # Built fast: no fsyncs, and the metadata written once at the end rather than after each
     # episode (the same files result); the app's own writes later do both.
-    recorder = Recorder.open(root, names)
+    recorder = Recorder.open(root, names, robot_type=robot_type)
     with mock.patch("os.fsync"), mock.patch.object(Recorder, "_write_meta"):
         for i in range(1000):
             recorder.begin_episode("recorded", "open the drawer", i)
@@ -270,13 +269,13 @@ def test_the_stack_limit_and_a_held_gripper_over_the_socket(app_server):
             assert len(state["stack"]) == session.config.max_stack
             await page.send({"type": "say", "text": "start over"})
             await page.next("reply")
-            opening = session.sim.gripper_opening()
+            opening = session.robot.gripper_opening()
             await page.send({"type": "say", "text": "stop"})
             assert (await page.next("reply"))["act"] == "stop"
             steering = asyncio.create_task(steer(page, 1.0, z=(0.0, 0.0)))
             await page.send({"type": "gripper", "command": "close"})
             await steering
-            assert abs(session.sim.gripper_opening() - opening) < 1e-4, "the gripper closed while stopped"
+            assert abs(session.robot.gripper_opening() - opening) < 1e-4, "the gripper closed while stopped"
 
     asyncio.run(scenario())
 

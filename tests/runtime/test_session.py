@@ -22,10 +22,10 @@ class Clock:
 
 
 @pytest.fixture()
-def session(tiny_runs, encoder, sim):
+def session(tiny_runs, encoder, robot):
     policies = {kind: Policy.load(tiny_runs / kind, encoder=encoder) for kind in ("lilac", "lila", "imitation")}
     clock = Clock()
-    s = Session(policies, sim=sim, config=SessionConfig(min_episode_frames=1), clock=clock)
+    s = Session(policies, robot=robot, config=SessionConfig(min_episode_frames=1), clock=clock)
     s.clock_control = clock
     s.reset("open-drawer", 4, "lilac")
     return s
@@ -41,12 +41,12 @@ def correction(session) -> str:
 
 def steer(session, z, ticks: int) -> float:
     """Hold the stick for ``ticks`` ticks (fresh input each tick); how far the hand moved."""
-    start = session.sim.tcp_pose()[0]
+    start = session.robot.tcp_pose()[0]
     for _ in range(ticks):
         session.set_input(z)
         session.tick()
         session.clock_control.now += 0.1
-    return float(np.linalg.norm(session.sim.tcp_pose()[0] - start))
+    return float(np.linalg.norm(session.robot.tcp_pose()[0] - start))
 
 
 def test_watchdog_holds_the_robot_when_input_goes_stale(session):
@@ -54,11 +54,11 @@ def test_watchdog_holds_the_robot_when_input_goes_stale(session):
     assert steer(session, [1.0, 0.0], 5) > 0.001
     session.set_input([1.0, 0.0])
     session.clock_control.now += 0.31  # no new input for longer than the watchdog allows
-    start = session.sim.tcp_pose()[0]
+    start = session.robot.tcp_pose()[0]
     for _ in range(3):
         session.tick()
     assert session.watchdog_tripped()
-    assert np.linalg.norm(session.sim.tcp_pose()[0] - start) < 0.002
+    assert np.linalg.norm(session.robot.tcp_pose()[0] - start) < 0.002
 
 
 def test_stop_holds_until_the_next_utterance_and_nan_is_refused(session):
@@ -155,10 +155,10 @@ def test_input_is_aged_from_its_arrival_not_from_when_it_was_handed_over(session
     assert steer(session, [1.0, 0.0], 3) > 0.001
     # Input that arrived 0.4 s ago but was read only now (a stalled network loop) is stale.
     session.set_input([1.0, 0.0], seq=7, arrived=session.clock_control.now - 0.4)
-    start = session.sim.tcp_pose()[0]
+    start = session.robot.tcp_pose()[0]
     session.tick()
     assert session.watchdog_tripped() and not session.motion_log[-1][1]  # no motion commanded
-    assert np.linalg.norm(session.sim.tcp_pose()[0] - start) < 0.001  # only the last motion settling
+    assert np.linalg.norm(session.robot.tcp_pose()[0] - start) < 0.001  # only the last motion settling
     assert session.snapshot()["applied_input"] != 7
     session.set_input([1.0, 0.0])
     session.release_input()  # its page left: the robot holds at once
@@ -168,33 +168,33 @@ def test_input_is_aged_from_its_arrival_not_from_when_it_was_handed_over(session
 
 def test_stop_and_the_watchdog_hold_the_gripper_too(session):
     session.say(instruction(session))
-    opening = session.sim.gripper_opening()
+    opening = session.robot.gripper_opening()
     session.say("stop")
     session.set_input([0.0, 0.0])
     session.press_gripper("close")
     for _ in range(5):
         session.tick()
-    assert abs(session.sim.gripper_opening() - opening) < 1e-4, "a close ran while stopped"
+    assert abs(session.robot.gripper_opening() - opening) < 1e-4, "a close ran while stopped"
     session.say(correction(session))  # resumes; the press made while stopped was dropped, not kept
     steer(session, [0.0, 0.0], 5)
-    assert abs(session.sim.gripper_opening() - opening) < 1e-4
+    assert abs(session.robot.gripper_opening() - opening) < 1e-4
     session.clock_control.now += 1.0  # input stale
     session.press_gripper("close")
-    q_before = session.sim.data.qpos.copy()
+    q_before = session.robot.state()[:7].copy()
     for _ in range(5):
         session.tick()
-    assert abs(session.sim.gripper_opening() - opening) < 1e-4, "a close ran under the watchdog"
-    assert np.abs(session.sim.data.qpos[:7] - q_before[:7]).max() < 1e-3
+    assert abs(session.robot.gripper_opening() - opening) < 1e-4, "a close ran under the watchdog"
+    assert np.abs(session.robot.state()[:7] - q_before).max() < 1e-3
     assert not any(commanded for _, commanded, _ in list(session.motion_log)[-5:])
     session.set_input([0.0, 0.0])
     session.press_gripper("close")
     steer(session, [0.0, 0.0], 8)
-    assert session.sim.gripper_opening() < opening - 0.01, "with fresh input the gripper closes"
+    assert session.robot.gripper_opening() < opening - 0.01, "with fresh input the gripper closes"
 
 
-def test_the_stack_is_limited_with_a_clear_reason(tiny_runs, encoder, sim):
+def test_the_stack_is_limited_with_a_clear_reason(tiny_runs, encoder, robot):
     policies = {"lilac": Policy.load(tiny_runs / "lilac", encoder=encoder)}
-    session = Session(policies, sim=sim, config=SessionConfig(max_stack=4))
+    session = Session(policies, robot=robot, config=SessionConfig(max_stack=4))
     session.reset("open-drawer", 1)
     session.say(instruction(session))
     for _ in range(4):
@@ -213,7 +213,7 @@ def test_slow_work_runs_outside_the_lock(session, tmp_path, monkeypatch):
     seen = {}
     session.say(instruction(session))
     index = session.policies["lila"].index
-    real_match, real_open, real_commit = index.match, recorder_module.Recorder.open, recording_module.Recording.commit
+    real_match, real_open, real_commit = index.match, recorder_module.Recorder.open, recording_module.Finished.commit
 
     def match(text):
         seen["match"] = lock_is_free(session)
@@ -223,13 +223,13 @@ def test_slow_work_runs_outside_the_lock(session, tmp_path, monkeypatch):
         seen["open"] = lock_is_free(session)
         return real_open(*args, **kwargs)
 
-    def commit(self, episode):
+    def commit(self):
         seen["commit"] = lock_is_free(session)
-        return real_commit(self, episode)
+        return real_commit(self)
 
     monkeypatch.setattr(index, "match", match)
     monkeypatch.setattr(recorder_module.Recorder, "open", open_)
-    monkeypatch.setattr(recording_module.Recording, "commit", commit)
+    monkeypatch.setattr(recording_module.Finished, "commit", commit)
     session.start_recording(tmp_path / "r")
     steer(session, [1.0, 0.0], 3)
     session.reset(condition="lila")  # re-matches the instruction with LILA's words, commits the episode
@@ -238,10 +238,10 @@ def test_slow_work_runs_outside_the_lock(session, tmp_path, monkeypatch):
     assert load(tmp_path / "r").episodes[0]["length"] == 3
 
 
-def test_record_mode_limits_short_episodes_and_disk_space(tiny_runs, encoder, sim, tmp_path):
+def test_record_mode_limits_short_episodes_and_disk_space(tiny_runs, encoder, robot, tmp_path):
     policies = {"lilac": Policy.load(tiny_runs / "lilac", encoder=encoder)}
     clock = Clock()
-    session = Session(policies, sim=sim, config=SessionConfig(min_episode_frames=5), clock=clock)
+    session = Session(policies, robot=robot, config=SessionConfig(min_episode_frames=5), clock=clock)
     session.clock_control = clock
     session.reset("open-drawer", 2)
     session.say(instruction(session))
@@ -253,7 +253,7 @@ def test_record_mode_limits_short_episodes_and_disk_space(tiny_runs, encoder, si
     assert [e["length"] for e in load(tmp_path / "r").episodes] == [6]
     assert any("3 frames, under the 5-frame minimum" in m for m in session.messages)
 
-    full = Session(policies, sim=sim, config=SessionConfig(min_free_mb=1e12), clock=clock)
+    full = Session(policies, robot=robot, config=SessionConfig(min_free_mb=1e12), clock=clock)
     with pytest.raises(SessionError, match="not recording: .* MB free on the record disk, under the"):
         full.start_recording(tmp_path / "r2")
     assert not (tmp_path / "r2").exists()

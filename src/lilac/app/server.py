@@ -39,6 +39,7 @@ from lilac.app.clients import COMMANDS_WAITING, Client, Hub
 from lilac.app.frames import FrameStreamer
 from lilac.app.limits import LoopMonitor
 from lilac.app.messages import MessageError, parse
+from lilac.robot.base import RobotError
 from lilac.runtime.loop import ControlLoop
 from lilac.runtime.session import Session, SessionError
 from lilac.world.tasks import TASKS
@@ -200,7 +201,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
                 continue
             try:
                 reply = await run_in_threadpool(handle, message)
-            except (SessionError, ValueError) as exc:
+            except (SessionError, RobotError, ValueError) as exc:
                 reply = {"type": "error", "message": public(str(exc))}
             if reply:
                 client.post(reply)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 
 @dataclass
@@ -23,6 +24,18 @@ class ServeArgs:
     height: int = 480
     token: str | None = None
     """Access token of the printed URL (default: a new random one each run)."""
+    robot: Literal["desk", "franka"] = "desk"
+    """What the app drives: the simulated desk, or a real Franka (with --robot-ip and --site)."""
+    robot_ip: str | None = None
+    """The Franka's FCI address (--robot franka)."""
+    site: Path | None = None
+    """The Franka's site file: the objects on its desk (`lilac robot register` writes it)."""
+    realtime: bool = True
+    """Enforce real-time scheduling on the Franka (PREEMPT_RT kernel); --no-realtime for franky-sim."""
+    teleop: bool = True
+    """Offer the teleop condition: direct hand control for recording demonstrations and corrections."""
+    kinesthetic: bool = False
+    """Offer kinesthetic recording (a real Franka in guiding mode: the person moves the arm by hand)."""
 
 
 @dataclass
@@ -54,23 +67,52 @@ def serve(args: ServeArgs) -> int:
     for run in args.run:
         if not (run / "config.json").exists():
             raise FileNotFoundError(f"{run}: no trained run (train one with `lilac train`, or run `lilac demo`)")
+    if not args.run and not (args.teleop or args.kinesthetic):
+        raise ValueError("nothing to serve: give --run, or keep --teleop to record demonstrations first")
     sock = bind(args.host, args.port)  # first: a port clash fails here, before any URL is printed
     try:
+        robot = make_serve_robot(args)
         encoder = CachedEncoder(SentenceEncoder())
         policies = {}
         for run in args.run:
-            policy = Policy.load(run, encoder=encoder)
+            policy = Policy.load(run, encoder=encoder, state_names=robot.state_names)
             if policy.kind in policies:
                 raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
             policies[policy.kind] = policy
+        if args.teleop or args.kinesthetic:
+            from lilac.language.gating import OfflineLabeler
+            from lilac.runtime.teleop import KinestheticPolicy, TeleopPolicy
+
+            labeler = OfflineLabeler(encoder)
+            if args.teleop:
+                policies["teleop"] = TeleopPolicy(labeler, robot.control_hz)
+            if args.kinesthetic:
+                policies["kinesthetic"] = KinestheticPolicy(labeler, robot.control_hz)
         config = AppConfig(width=args.width, height=args.height, host=args.host, token=args.token)
-        app = create_app(Session(policies), args.record_dir, config)
+        app = create_app(Session(policies, robot), args.record_dir, config)
         url = public_url(args.host, sock.getsockname()[1], app.state.token)
         print(f"lilac app: {url}  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
         uvicorn_server(app).run(sockets=[sock])
     finally:
         sock.close()
     return 0
+
+
+def make_serve_robot(args: ServeArgs):
+    """The backend ``serve`` drives."""
+    from lilac.robot.base import make_robot
+
+    if args.robot == "desk":
+        if args.robot_ip or args.site:
+            raise ValueError("--robot-ip and --site are for --robot franka")
+        return make_robot("desk")
+    from lilac.robot.franka import FrankaConfig
+    from lilac.robot.site import load_site
+
+    if not args.robot_ip or not args.site:
+        raise ValueError("--robot franka needs --robot-ip HOST and --site SITE (see docs/robot.md)")
+    config = FrankaConfig(realtime=args.realtime)
+    return make_robot("franka", host=args.robot_ip, site=load_site(args.site), config=config)
 
 
 def demo(args: DemoArgs) -> int:

@@ -1,4 +1,5 @@
-"""``lilac data generate | validate | info``: build, check and describe datasets."""
+"""``lilac data generate | validate | info | view | upgrade``: build, check, describe, look at and
+upgrade datasets."""
 
 from __future__ import annotations
 
@@ -24,11 +25,35 @@ class GenerateArgs:
 
 
 @dataclass
-class ValidateArgs:
-    """Check a dataset: schema, state names against the world, NaN/inf, lengths, event ranges."""
+class ViewArgs:
+    """Write one episode as a self-contained HTML page: utterances, events, actions, state, videos."""
 
     root: Annotated[Path, tyro.conf.Positional]
     """Dataset directory."""
+    episode: int = 0
+    """Episode index."""
+    out: Path | None = None
+    """Where to write the page (default: DIR/meta/view/episode-NNNNNN.html)."""
+
+
+@dataclass
+class UpgradeArgs:
+    """Bring a dataset of lilac's first layout to the current one (LeRobot v3 tasks, episode stats), in place."""
+
+    root: Annotated[Path, tyro.conf.Positional]
+    """Dataset directory."""
+    json: bool = False
+    """Print what changed as JSON."""
+
+
+@dataclass
+class ValidateArgs:
+    """Check a dataset: schema, state names against the robot, NaN/inf, lengths, event ranges."""
+
+    root: Annotated[Path, tyro.conf.Positional]
+    """Dataset directory."""
+    site: Path | None = None
+    """A real robot's site file: check the state names against it (default: the simulated desk's)."""
     json: bool = False
     """Print one JSON object."""
 
@@ -63,11 +88,18 @@ def run_generate(args: GenerateArgs) -> int:
 
 def run_validate(args: ValidateArgs) -> int:
     from lilac.data.validate import validate
-    from lilac.world.sim import state_names
 
     if not args.root.exists():
         raise FileNotFoundError(f"{args.root}: no such directory")
-    report = validate(args.root, state_names())
+    if args.site is not None:
+        from lilac.robot.site import load_site, site_state_names
+
+        names = site_state_names(load_site(args.site))
+    else:
+        from lilac.world.sim import state_names
+
+        names = state_names()
+    report = validate(args.root, names)
     if args.json:
         print(json.dumps(report))
     else:
@@ -99,4 +131,27 @@ def run_info(args: InfoArgs) -> int:
             print(f"  {task:<14} " + ", ".join(f"{v} {k}" for k, v in row.items()))
         print("  utterances per kind: " + ", ".join(f"{k} {v}" for k, v in report["utterances_per_kind"].items()))
         print(f"  end-effector paths: {report['plot']}")
+    return 0
+
+
+def run_view(args: ViewArgs) -> int:
+    from lilac.data.view import write_view
+
+    if not args.root.exists():
+        raise FileNotFoundError(f"{args.root}: no such directory")
+    print(f"wrote {write_view(args.root, args.episode, args.out)}")
+    return 0
+
+
+def run_upgrade(args: UpgradeArgs) -> int:
+    from lilac.data.upgrade import upgrade
+
+    if not args.root.exists():
+        raise FileNotFoundError(f"{args.root}: no such directory")
+    changed = upgrade(args.root)
+    if args.json:
+        print(json.dumps(changed))
+    else:
+        done = [k if v is True else f"{k} ({v})" for k, v in changed.items() if v]
+        print(f"upgraded {args.root}: " + (", ".join(done) if done else "already current, nothing changed"))
     return 0

@@ -1,18 +1,25 @@
-"""Record mode's episodes: buffered in memory by the session, written to a dataset outside its lock.
+"""Record mode: one dataset episode per session episode, corrections as events, z and stack in origin.
 
-Writing an episode means several files, each fsynced (a median of 7 ms here, but 400 ms spikes
-on a shared disk), so the session only detaches a finished episode under its lock and commits it
-after releasing it: the control tick never waits for the disk.
+A frame's action is the pose change the robot actually achieved from that frame to the next (and
+the gripper event between them), as the data generator records it. A real arm is still moving
+when a tick returns, so each frame is written one tick late, when the next pose is known; on the
+desk the numbers are the same as reading the pose right after the step.
+
+Committing an episode (several fsynced files, and the video streams' encoding) is slow: a median
+of 7 ms here without cameras, with 400 ms spikes on a shared disk. So the session ends an episode
+under its lock (``finish``: cheap) and commits it after releasing it (``Finished.commit``); the
+next episode's frames are not recorded until that commit is done (on a spike, its first ticks).
 """
 
 from __future__ import annotations
 
 import shutil
-import threading
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from lilac.data.generate import achieved_action
 
 
 def free_space_shortfall(root: Path, min_free_mb: float) -> str | None:
@@ -28,109 +35,111 @@ def free_space_shortfall(root: Path, min_free_mb: float) -> str | None:
 
 @dataclass
 class Finished:
-    """One episode of record mode, complete and detached from the session: ready to commit."""
+    """An ended episode of record mode, its frames written to the recorder, waiting to be committed."""
 
     recording: Recording
-    instruction: str
-    seed: int
-    states: list[np.ndarray]
-    actions: list[np.ndarray]
-    utterances: list[str]
-    events: list[tuple[str, str, int, int]]
-    origin: dict
+    frames: int
 
-    @property
-    def frames(self) -> int:
-        return len(self.states)
+    def commit(self) -> int:
+        try:
+            return self.recording.recorder.end_episode()
+        finally:
+            self.recording.committing = False
+
+    def discard(self) -> None:
+        self.recording.recorder.abort_episode()
+        self.recording.committing = False
 
 
 class Recording:
-    """Record mode: one dataset episode per session episode, corrections as events, z and stack in origin.
-
-    Frames are kept in memory (a few hundred bytes each) and written as one episode by
-    ``commit``, outside the session lock; ``finish`` (under the lock) only detaches them.
-    """
-
-    def __init__(self, recorder):
+    def __init__(self, recorder, sim=None):
+        """``sim``: the simulated scene whose cameras a recorder with camera streams films."""
         self.recorder = recorder
-        self._commit_lock = threading.Lock()  # one episode written at a time, in order
+        self._sim, self._rig = sim, None
+        self._open = False
+        self.committing = False  # an ended episode is being written: the next one waits
+        self.begin()
 
     def begin(self) -> None:
         self.z: list[list[float]] = []
         self.stack_log: list[dict] = []
         self.open_corrections: list[tuple[str, str, int]] = []  # (utterance, kind, start frame)
-        self.states: list[np.ndarray] = []
-        self.actions: list[np.ndarray] = []
-        self.utterances: list[str] = []
-        self.events: list[tuple[str, str, int, int]] = []
-        self.instruction: str | None = None
-        self.seed = 0
+        self.frames = 0
+        self._open = False
+        self._pending: tuple | None = None  # (state, pose, gripper closed, utterance, images) of the last tick
 
-    @property
-    def frames(self) -> int:
-        return len(self.states)
-
-    def frame(self, session, state, action) -> None:
+    def frame(self, session, state, pose, closed: bool) -> None:
+        """The robot's state before this tick's step (the frame's achieved action follows next tick)."""
+        if self.committing:
+            return  # the last episode is still being written; this one starts when it is
+        self._flush(pose, closed)
         policy = session.policy
         if policy.current is None:
             return  # nothing has been asked for yet: not part of a demonstration
-        if self.instruction is None:
-            self.instruction, self.seed = policy.instruction.text, session.seed
-        self.states.append(np.array(state, dtype=np.float32))
-        self.actions.append(np.array(action, dtype=np.float32))
-        self.utterances.append(policy.current.text)
-        self.z.append([round(float(v), 4) for v in session._applied_z])
+        if not self._open:
+            self.recorder.begin_episode("recorded", policy.instruction.text, session.seed)
+            self._open = True
+        self._pending = (state, pose, closed, policy.current.text, self._capture())
+        self.z.append([round(float(v), 4) for v in session.applied_z])
+
+    def _flush(self, pose, closed: bool) -> None:
+        if self._pending is None:
+            return
+        state, before, closed_before, utterance, images = self._pending
+        self._pending = None
+        action = achieved_action(before, pose, closed_before, closed)
+        self.recorder.add_frame(state, action, utterance=utterance, images=images)
+        self.frames += 1
+
+    def _capture(self) -> dict | None:
+        """The frame's images, rendered from the scene as it is before the step (None without cameras).
+
+        The renderers are made on the first frame, on the control thread that then renders with
+        them (an OpenGL context belongs to the thread that made it)."""
+        if not self.recorder.cameras:
+            return None
+        if self._rig is None:
+            from lilac.data.cameras import CameraRig
+
+            self._rig = CameraRig(self._sim, self.recorder.cameras)
+        return self._rig.capture()
+
+    def close(self) -> None:
+        if self._rig is not None:
+            self._rig.close()
+            self._rig = None
 
     def language(self, match, policy) -> None:
-        self.stack_log.append({"frame": self.frames, "act": match.act, "utterance": match.text})
+        at = self.frames + (self._pending is not None)  # the frame the next tick writes
+        self.stack_log.append({"frame": at, "act": match.act, "utterance": match.text})
         if match.act == "reverse":  # the correction in force is now the opposite one
             self._close_corrections(1)
             top = policy.stack[-1]
-            self.open_corrections.append((top.text, top.kind or "directional", self.frames))
+            self.open_corrections.append((top.text, top.kind or "directional", at))
         elif match.act == "correction":
-            self.open_corrections.append((match.text, match.kind or "directional", self.frames))
+            self.open_corrections.append((match.text, match.kind or "directional", at))
         elif match.act in ("undo", "restart", "instruction"):
             self._close_corrections(1 if match.act == "undo" else len(self.open_corrections))
 
     def pop(self) -> None:
-        self.stack_log.append({"frame": self.frames, "act": "pop", "utterance": None})
+        self.stack_log.append({"frame": self.frames + (self._pending is not None), "act": "pop", "utterance": None})
         self._close_corrections(1)
 
     def _close_corrections(self, count: int) -> None:
+        last = self.frames + (self._pending is not None) - 1  # the newest frame, written or pending
         for _ in range(min(count, len(self.open_corrections))):
             text, kind, start = self.open_corrections.pop()
-            if self.frames > start:
-                self.events.append((text, kind, start, self.frames - 1))
+            if self._open and last >= start:
+                self.recorder.add_event(text, kind, start, last)
 
-    def finish(self, session) -> Finished | None:
-        """The episode so far, with its corrections closed (None if it has no frames)."""
-        if not self.states:
+    def finish(self, session, pose: tuple[np.ndarray, np.ndarray], closed: bool) -> Finished | None:
+        """End the episode, ready to commit (None if it has no frames); ``pose``/``closed``: the robot now."""
+        if not self._open:
             return None
-        self._close_corrections(len(self.open_corrections))
+        self._close_corrections(len(self.open_corrections))  # while the episode is still open
+        self._flush(pose, closed)
+        self._open = False
         origin = {"task": session.task, "condition": session.condition, "z": self.z, "stack": self.stack_log}
-        return Finished(
-            self,
-            self.instruction,
-            self.seed,
-            self.states,
-            self.actions,
-            self.utterances,
-            self.events,
-            {**origin, "subtasks": session.subtasks},
-        )
-
-    def commit(self, episode: Finished) -> int:
-        """Write the episode to the dataset; returns its index."""
-        with self._commit_lock:
-            recorder = self.recorder
-            recorder.begin_episode("recorded", episode.instruction, episode.seed)
-            try:
-                for state, action, utterance in zip(episode.states, episode.actions, episode.utterances, strict=True):
-                    recorder.add_frame(state, action, utterance=utterance)
-                for text, kind, start, end in episode.events:
-                    recorder.add_event(text, kind, start, end)
-                recorder.set_origin(episode.origin)
-                return recorder.end_episode()
-            except BaseException:
-                recorder.abort_episode()
-                raise
+        self.recorder.set_origin({**origin, "subtasks": session.subtasks})
+        self.committing = True
+        return Finished(self, self.frames)

@@ -3,19 +3,24 @@
 Everything a front end does goes through a ``Session``: the stick (``set_input``), the gripper
 button, utterances (``say``: instructions, corrections and the dialogue acts), pop, reset, and
 record mode. ``tick()`` is one 10 Hz control step; a ``ControlLoop`` calls it on a fixed clock, so
-nothing a client does (typing, a slow network, a stalled page) can block the robot.
+nothing a client does (typing, a slow network, a stalled page) can block the robot. The robot is
+any backend of ``lilac.robot`` (the MuJoCo desk by default, a real Franka through franky).
 
-Safety, on top of the world's envelope (workspace box, per-tick caps, 1 rad/s joint speed):
+Safety, on top of the backend's envelope (workspace box, per-tick caps, 1 rad/s joint speed):
 - watchdog: input that *arrived* more than ``watchdog_seconds`` ago is stale and the robot is held
   (arm and gripper; an imitation policy, which moves on its own, too: the input stream is its dead
   man's switch). The front end passes each input's arrival time, so input that was read late (a
   stalled network loop) counts as old as it is, never as fresh;
+- a non-finite stick value is refused and zeroes the stick at once;
 - "stop" holds the robot (arm and gripper) until the next utterance or reset; ``close()`` for good;
-- the correction stack holds at most ``max_stack`` corrections.
+- the correction stack holds at most ``max_stack`` corrections;
+- a robot fault (a control exception the backend recovered from) holds the robot until the
+  stick has been let go; a lost robot holds everything, commits any recording and refuses motion
+  until a reset reconnects it.
 
 Nothing slow runs under the session lock the control tick needs: utterances are matched (a
-sentence-encoder pass) before taking it, record mode opens its dataset and commits episodes
-(file writes and fsyncs) outside it.
+sentence-encoder pass) before taking it, and record mode opens its dataset and commits episodes
+(file writes, fsyncs, video encoding) outside it.
 """
 
 from __future__ import annotations
@@ -28,14 +33,14 @@ from pathlib import Path
 
 import numpy as np
 
-from lilac.data.generate import achieved_action
 from lilac.data.recorder import DatasetError
+from lilac.robot.base import Robot, RobotError, make_robot
 from lilac.runtime.recording import Finished, Recording, free_space_shortfall
-from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_CLOSED, GRIPPER_OPEN_CMD
-from lilac.world.sim import DeskSim
-from lilac.world.tasks import TASKS, SubtaskTracker, get_task
+from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_OPEN_CMD
+from lilac.world.tasks import TASKS, get_task
 
-CONDITIONS = ("imitation", "lila", "lilac")
+CONDITIONS = ("imitation", "lila", "lilac", "teleop", "kinesthetic")
+RELEASED = 0.05  # a stick this close to centre counts as let go (re-arms after a fault)
 
 
 @dataclass(frozen=True)
@@ -57,23 +62,27 @@ class SessionError(ValueError):
 
 
 class Session:
-    def __init__(self, policies: dict, sim: DeskSim | None = None, config: SessionConfig | None = None, clock=None):
+    def __init__(self, policies: dict, robot: Robot | None = None, config: SessionConfig | None = None, clock=None):
         unknown = set(policies) - set(CONDITIONS)
         if not policies or unknown:
             raise SessionError(f"policies must be keyed by {CONDITIONS}, got {sorted(policies)}")
         self.policies, self.config = policies, config or SessionConfig()
-        self.sim = sim or DeskSim()
+        self.robot = robot or make_robot("desk")
         self.clock = clock or time.monotonic
         self.lock = threading.RLock()
         self.condition = "lilac" if "lilac" in policies else next(iter(policies))
-        self.task, self.seed = TASKS[0], 0
+        self.task, self.seed, self.tick_count = TASKS[0], 0, 0
         self._stick = (np.zeros(2), -np.inf, 0)  # (z, arrival time, seq): replaced whole, so read without the lock
         self._applied_seq = 0
-        self._applied_z = np.zeros(2)  # the stick as the last tick used it (zero when held)
+        self.applied_z = np.zeros(2)  # the stick as the last tick used it (zero when held)
         self._gripper = 0
         self._history: deque[np.ndarray] = deque(maxlen=10)
         self._stopped = self._closed = False
+        self.fault: str | None = None  # why the robot is held by a fault, until the stick is let go
+        self.lost: str | None = None  # the robot is gone: why; cleared by a reset that reconnects
         self._recording: Recording | None = None
+        self._track = None
+        self.subtasks: dict[str, bool] = {}
         self.messages: deque[str] = deque(maxlen=20)
         self.input_delays: deque[float] = deque(maxlen=3000)  # age (s) of the input each tick acts on
         # Per tick: (time, whether it commanded motion, TCP position after it): the benchmark's and
@@ -86,30 +95,42 @@ class Session:
     def policy(self):
         return self.policies[self.condition]
 
+    @property
+    def stick_axes(self) -> int:
+        """How many numbers the stick sends in this condition (6 for teleop, else the latent size)."""
+        return int(self.policy.z_scale.size) if self.policy.kind != "imitation" else 2
+
     # --- requests from the person --------------------------------------------------------------
     def set_input(self, z, seq: int = 0, arrived: float | None = None) -> None:
-        """The stick: two numbers in [-1, 1] (clipped into the unit disc).
+        """The stick: numbers in [-1, 1] (clipped into the unit ball), as many as ``stick_axes``.
 
         ``arrived``: when the input arrived (``clock`` time; default now). The watchdog ages input
-        from it, so a caller that read the input late must pass the earlier time. No lock is
-        taken: the value is replaced in one assignment, so a network thread never waits for a tick.
+        from it, so a caller that read the input late must pass the earlier time. The value is
+        replaced in one assignment, without the lock, so a network thread never waits for a tick.
         """
         z = np.asarray(z, dtype=float).reshape(-1)
-        if z.shape != (2,) or not np.all(np.isfinite(z)):
-            raise SessionError("the stick must be two finite numbers")
+        if not np.all(np.isfinite(z)):
+            self._stick = (np.zeros(self.stick_axes), -np.inf, self._stick[2])  # hold now, not at the watchdog
+            raise SessionError("the stick must be finite numbers; the robot holds")
+        if z.shape != (self.stick_axes,):
+            raise SessionError(f"the stick sends {self.stick_axes} numbers in {self.condition}, got {z.size}")
         norm = float(np.linalg.norm(z))
         self._stick = (z / norm if norm > 1.0 else z, self.clock() if arrived is None else arrived, int(seq))
+        if self.fault and norm < RELEASED:
+            with self.lock:  # only after a fault: re-arming must not race the tick that reports one
+                if self.fault:
+                    self.messages.append("stick let go: the robot is armed again")
+                    self.fault = None
 
     def release_input(self) -> None:
         """The input stream ended (its page left): stale at once, so the robot holds on the next tick."""
-        self._stick = (np.zeros(2), -np.inf, self._stick[2])
+        self._stick = (np.zeros_like(self._stick[0]), -np.inf, self._stick[2])
 
     def press_gripper(self, command: str) -> None:
         """close, open or toggle, executed on the next tick."""
         with self.lock:
             if command == "toggle":
-                closed = self.sim.controller.grip_target == GRIPPER_CLOSED
-                command = "open" if closed else "close"
+                command = "open" if self.robot.gripper_closed else "close"
             if command not in ("close", "open"):
                 raise SessionError(f"gripper command must be close, open or toggle, got {command!r}")
             self._gripper = GRIPPER_CLOSE if command == "close" else GRIPPER_OPEN_CMD
@@ -122,7 +143,7 @@ class Session:
         """
         match = self.policy.index.match(text)
         with self.lock:
-            if match.accepted and match.act == "correction" and self.condition != "lilac":
+            if match.accepted and match.act == "correction" and self.condition in ("lila", "imitation"):
                 reply = match.as_dict()
                 reply.update(accepted=False, reason=f"{self.condition} takes no corrections; switch to lilac")
                 reply["suggestions"] = []
@@ -160,15 +181,21 @@ class Session:
         previous = self.policy.instruction
         carried = self._match_for(condition or self.condition, previous)  # outside the lock: an encoder pass
         with self.lock:
-            finished = self._recording.finish(self) if self._recording else None
+            finished = self._finish_recording()
             if self.policy.instruction is not previous:  # changed while matching (a concurrent say)
                 previous = self.policy.instruction
                 carried = self._match_for(condition or self.condition, previous)
+            if (condition or self.condition) != self.condition and "kinesthetic" in (condition, self.condition):
+                self.robot.guide(condition == "kinesthetic")  # the arm is free only while teaching by hand
             self.condition = condition or self.condition
+            if self._stick[0].size != self.stick_axes:
+                self._stick = (np.zeros(self.stick_axes), -np.inf, self._stick[2])
             self.task, self.seed = task, int(seed) if seed is not None else self.seed
-            self.sim.reset(self.seed)
-            self.tracker = SubtaskTracker(self.task)
-            self.subtasks = self.tracker.update(self.sim)
+            self.robot.reset(self.seed)  # a lost robot reconnects here, or this raises RobotError
+            self.lost = self.fault = None
+            self.tick_count = 0
+            self._track = self.robot.track(self.task)
+            self.subtasks = self._track() if self._track else {}
             self.policy.instruction, self.policy.stack = None, []
             if carried is not None:
                 self.policy.apply(carried)
@@ -182,55 +209,73 @@ class Session:
         """``instruction`` matched again by ``condition``'s policy (None if there is none)."""
         return None if instruction is None else self.policies[condition].index.match(instruction.text)
 
-    def start_recording(self, root: str | Path) -> None:
-        """Record every episode from now on into the dataset at ``root`` (created if missing)."""
+    def start_recording(self, root: str | Path, cameras: dict[str, tuple[int, int]] | None = None) -> None:
+        """Record mode into dataset ``root``; ``cameras``: name -> (height, width) streams of a new
+        dataset (a simulated desk's cameras; an existing dataset keeps its own)."""
         from lilac.data.recorder import Recorder
-        from lilac.world.sim import state_names
 
         if self._recording is not None:
             return
         short = free_space_shortfall(Path(root), self.config.min_free_mb)
         if short:
             raise SessionError(f"not recording: {short}")
-        recorder = Recorder.open(root, state_names())  # outside the lock: it reads the dataset's metadata
+        sim = getattr(self.robot, "sim", None)  # only a simulated robot has cameras to film with
+        robot = self.robot
+        # Outside the lock: opening reads the dataset's metadata (in constant time, but from disk).
+        recorder = Recorder.open(root, robot.state_names, cameras=cameras, robot_type=robot.robot_type)
+        if recorder.cameras and sim is None:
+            raise SessionError(f"camera streams need a simulated desk; the {robot.name} robot has none")
         with self.lock:
             if self._recording is None:
-                self._recording = Recording(recorder)
-                self._recording.begin()
+                self._recording = Recording(recorder, sim)
                 # Corrections already in force are events from the recording's first frame.
                 self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
 
     def stop_recording(self) -> int | None:
         """End record mode; returns the index of the episode committed, if any."""
         with self.lock:
-            recording, self._recording = self._recording, None
-            finished = recording.finish(self) if recording else None
+            try:
+                finished = self._finish_recording()
+            finally:
+                if self._recording:
+                    self._recording.close()
+                self._recording = None
         return self._commit(finished)
 
-    def _commit(self, finished: Finished | None) -> int | None:
-        """Write a finished episode (outside the lock: file writes and fsyncs can take 100s of ms).
+    def _finish_recording(self) -> Finished | None:
+        """Under the lock: end the open recorded episode, if any, ready to commit (record mode stays on)."""
+        if not self._recording:
+            return None
+        try:
+            pose, closed = self.robot.tcp_pose(), self.robot.gripper_closed
+        except RobotError:  # the robot is gone: its last frame has no successor, drop only that one
+            self._recording._pending = None
+            pose, closed = None, False
+        return self._recording.finish(self, pose, closed)
 
-        Too short an episode is dropped, and a disk short of space stops record mode, each with a
-        message saying so.
-        """
+    def _commit(self, finished: Finished | None) -> int | None:
+        """Write a finished episode, outside the lock (file writes, fsyncs and video encoding take
+        up to 100s of ms). Too short an episode is dropped, and a disk short of space stops record
+        mode, each with a message saying so."""
         if finished is None:
             return None
-        recording = finished.recording
         if finished.frames < self.config.min_episode_frames:
+            finished.discard()
             self.messages.append(
                 f"episode not saved: {finished.frames} frames, under the {self.config.min_episode_frames}-frame minimum"
             )
             return None
         try:
-            index = recording.commit(finished)
+            index = finished.commit()
         except (DatasetError, OSError) as exc:  # a full disk, an unwritable folder: say so, keep serving
             self.messages.append(f"episode not saved: {exc}")
             return None
         self.messages.append(f"saved episode {index}")
-        short = free_space_shortfall(recording.recorder.root, self.config.min_free_mb)
+        short = free_space_shortfall(finished.recording.recorder.root, self.config.min_free_mb)
         if short:
             with self.lock:
-                if self._recording is recording:
+                if self._recording is finished.recording:
+                    self._recording.close()
                     self._recording = None
             self.messages.append(f"recording stopped: {short}")
         return index
@@ -239,81 +284,106 @@ class Session:
         """Clean stop: hold the robot, commit any recording, refuse further motion."""
         with self.lock:
             self._closed = True
-            self._hold()  # first: a failed commit must not skip it
-        self.stop_recording()
+            try:
+                self.robot.hold()  # first: a failed commit must not skip it
+            finally:
+                try:
+                    self.stop_recording()
+                finally:
+                    self.robot.close()
 
     # --- the control step -----------------------------------------------------------------------
     def watchdog_tripped(self) -> bool:
         return self.clock() - self._stick[1] > self.config.watchdog_seconds
 
+    def _held(self) -> bool:
+        """Stopped, faulted or stale: the arm holds and gripper presses are dropped."""
+        return bool(self._stopped or self.fault or self.watchdog_tripped())
+
     def tick(self) -> None:
-        """One control step: read the stick (or let imitation act), step the world, record.
-
-        Held (stopped, or the input stale): the robot is told to hold, arm and gripper, and a
-        gripper press made meanwhile is dropped, not kept for later.
-        """
+        """One control step: read the stick (or let imitation act), step the robot, record."""
         with self.lock:
-            if self._closed:
+            if self._closed or self.lost:
                 return
-            state = self.sim.state()
-            self._history.append(state)
-            z, arrived, seq = self._stick
-            now = self.clock()
-            held = self._stopped or now - arrived > self.config.watchdog_seconds
-            steering = self.policy.current is not None and not held
-            gripper, self._gripper = (0 if held else self._gripper), 0
-            action = np.zeros(7)
-            self._applied_z = z.copy() if steering else np.zeros(2)
-            if steering:
-                if self.policy.kind == "imitation":
-                    action = self.policy.act(np.stack(self._history))
-                else:
-                    action = self.policy.act(state, z)
-                if seq != self._applied_seq:
-                    self.input_delays.append(now - arrived)
-                    self._applied_seq = seq
-            action[6] = gripper or (action[6] if self.policy.kind == "imitation" else 0)
-            before, grip_before = self.sim.tcp_pose(), self.sim.controller.grip_target
-            if steering or gripper:
-                self.last_safety = self.sim.step(action)["safety"]
-            else:
-                self._hold()
-                self.last_safety = {}
-            self.motion_log.append((now, bool(np.any(action != 0.0)), self.sim.tcp_pose()[0]))
-            if self._recording:
-                after, grip_after = self.sim.tcp_pose(), self.sim.controller.grip_target
-                self._recording.frame(self, state, achieved_action(before, after, grip_before, grip_after))
-            self.subtasks = self.tracker.update(self.sim)
+            try:
+                self._tick()
+            except RobotError as exc:
+                self._lose(str(exc))
 
-    def _hold(self) -> None:
-        """Command no motion: the arm stays at its target, the gripper where it is."""
-        self.sim.controller.hold(self.sim.model, self.sim.data)
+    def _tick(self) -> None:
+        robot = self.robot
+        state = robot.state()
+        self._history.append(state)
+        z, arrived, seq = self._stick
+        now = self.clock()
+        ready, held = robot.ready, self._held()
+        moving = ready and not held and self.policy.current is not None
+        action = np.zeros(7)
+        self.applied_z = np.zeros_like(z)
+        if moving:
+            self.applied_z = z.copy()
+            if self.policy.kind == "imitation":
+                action = self.policy.act(np.stack(self._history))
+            else:
+                action = self.policy.act(state, z)
+        action[6] = self._gripper or (action[6] if self.policy.kind == "imitation" else 0)
+        self._gripper = 0
+        if moving and seq != self._applied_seq:
+            self.input_delays.append(now - arrived)
+            self._applied_seq = seq
+        if self._recording and ready:  # a homing arm is not demonstrating anything
+            self._recording.frame(self, state, robot.tcp_pose(), robot.gripper_closed)
+        if held and ready:
+            robot.hold()
+            report = {"safety": {}}
+            action = np.zeros(7)  # hold means hold: nothing commanded, a gripper press dropped
+        else:  # moving, idle before an instruction (the gripper still works), or homing
+            report = robot.step(action)
+        self.motion_log.append((now, bool(np.any(action != 0.0)), robot.tcp_pose()[0]))
+        self.tick_count += 1
+        self.last_safety = report["safety"]
+        if report.get("fault"):
+            self.fault = report["fault"]
+            self.messages.append(f"robot fault: {self.fault}; holding until the stick is let go")
+        if self._track:
+            self.subtasks = self._track()
+
+    def _lose(self, reason: str) -> None:
+        """The robot is gone: hold what can be held, keep what was recorded, tell the person."""
+        self.lost = reason
+        self.messages.append(f"robot lost: {reason}; reset to reconnect")
+        try:
+            self._commit(self._finish_recording())  # under the lock here: the robot is gone anyway
+        except Exception as exc:  # keep the server up whatever the dataset says
+            self.messages.append(f"recording not committed: {exc}")
 
     # --- what clients see -----------------------------------------------------------------------
     def axes(self) -> list[list[float]]:
         """The control space as motions: per stick axis, the 6-D motion of a full deflection held for
         ``arrow_seconds`` (metres, radians); empty without a latent model or an instruction."""
         policy = self.policy
-        if policy.kind == "imitation" or policy.current is None:
+        if policy.kind == "imitation" or policy.current is None or self.lost:
             return []
-        bases = policy.bases(self.sim.state())
+        bases = policy.bases(self.robot.state())
         per_tick = bases * (policy.z_scale[None, :]) * policy.action_scale[:, None]
-        seconds = self.config.arrow_seconds * self.sim.config.controller.control_hz
+        seconds = self.config.arrow_seconds * self.robot.control_hz
         return (per_tick.T * seconds).round(4).tolist()
 
     def snapshot(self) -> dict:
         with self.lock:
-            pos, _ = self.sim.tcp_pose()
             policy = self.policy
+            alive = not self.lost
             return {
-                "tick": self.sim.tick,
-                "time": round(self.sim.time, 2),
+                "tick": self.tick_count,
+                "time": round(self.tick_count / self.robot.control_hz, 2),
+                "robot": self.robot.name,
                 "condition": self.condition,
                 "conditions": list(self.policies),
+                "stick_axes": self.stick_axes,
                 "task": self.task,
                 "seed": self.seed,
-                "ee": [round(float(v), 4) for v in pos],
-                "gripper_opening": round(self.sim.gripper_opening(), 4),
+                "ee": [round(float(v), 4) for v in self.robot.tcp_pose()[0]] if alive else None,
+                "gripper_opening": round(self.robot.gripper_opening(), 4) if alive else None,
                 "subtasks": self.subtasks,
                 "instruction": policy.instruction.text if policy.instruction else None,
                 "stack": [m.text for m in policy.stack],
@@ -323,6 +393,9 @@ class Session:
                 "applied_input": self._applied_seq,
                 "watchdog": self.watchdog_tripped(),
                 "stopped": self._stopped,
+                "fault": self.fault,
+                "lost": self.lost,
+                "ready": self.robot.ready if alive else False,
                 "recording": self._recording is not None,
                 "safety": {k: v for k, v in self.last_safety.items() if v and k != "ik_residual_m"},
                 "messages": list(self.messages)[-5:],
