@@ -126,51 +126,41 @@ def test_teleop_recordings_validate_train_and_serve_on_the_robot(franky_sim, lab
 
 
 def test_the_robot_dropping_mid_motion_holds_keeps_the_recording_and_the_server(labeler, tmp_path):
-    import uvicorn
-
-    from lilac.app.server import create_app
-    from lilac.commands.app import WS_MAX_BYTES
+    from lilac.app.server import AppConfig, create_app
+    from tests.app_fixtures import serving
 
     sim = FrankySim()
     session = franka_session(sim.host, labeler)
     data = tmp_path / "recorded"
-    app = create_app(session, data, 160, 120)
-    server = uvicorn.Server(
-        uvicorn.Config(app, host="127.0.0.1", port=0, ws_max_size=WS_MAX_BYTES, log_level="warning")
-    )
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
+    app = create_app(session, data, AppConfig(width=160, height=120))
     try:
-        assert wait_until(lambda: server.started, 30)
-        port = server.servers[0].sockets[0].getsockname()[1]
-        loop: ControlLoop = app.state.loop
-        session.start_recording(data)
-        session.say("move the hand along")
-        feeding = True
+        with serving(app) as served_app:
+            loop: ControlLoop = app.state.loop
+            session.start_recording(data)
+            session.say("move the hand along")
+            feeding = True
 
-        def feed() -> None:
-            while feeding:
-                session.set_input([0, -1.0, 0, 0, 0, 0])
-                time.sleep(PERIOD / 2)
+            def feed() -> None:
+                while feeding:
+                    session.set_input([0, -1.0, 0, 0, 0, 0])
+                    time.sleep(PERIOD / 2)
 
-        feeder = threading.Thread(target=feed, daemon=True)
-        feeder.start()
-        assert wait_until(lambda: session.tick_count > 10, 10)
-        sim.kill()  # mid-motion
-        assert wait_until(lambda: session.lost is not None, 5), "the lost robot was not noticed"
-        feeding = False
-        assert "lost" in session.lost and "\n" not in session.lost
-        assert loop.running
+            feeder = threading.Thread(target=feed, daemon=True)
+            feeder.start()
+            assert wait_until(lambda: session.tick_count > 10, 10)
+            sim.kill()  # mid-motion
+            assert wait_until(lambda: session.lost is not None, 5), "the lost robot was not noticed"
+            feeding = False
+            assert "lost" in session.lost and "\n" not in session.lost
+            assert loop.running
 
-        def served_state() -> dict:
-            with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/state", timeout=5) as reply:
-                return json.loads(reply.read())
+            def served_state() -> dict:
+                with urllib.request.urlopen(served_app["url"].replace("/?", "/api/state?"), timeout=5) as reply:
+                    return json.loads(reply.read())
 
-        assert wait_until(lambda: served_state()["lost"], 5, period=0.2)  # the page hears of it
-        assert served_state()["ee"] is None
-        recorded = load(data)
-        assert len(recorded.episodes) == 1 and recorded.episodes[0]["length"] >= 10
+            assert wait_until(lambda: served_state()["lost"], 5, period=0.2)  # the page hears of it
+            assert served_state()["ee"] is None
+            recorded = load(data)
+            assert len(recorded.episodes) == 1 and recorded.episodes[0]["length"] >= 10
     finally:
-        server.should_exit = True
-        thread.join(15)
         sim.kill()

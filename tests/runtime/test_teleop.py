@@ -5,7 +5,7 @@ import pytest
 
 from lilac.data.dataset import load
 from lilac.data.validate import validate
-from lilac.runtime.session import Session
+from lilac.runtime.session import Session, SessionConfig
 from lilac.runtime.teleop import TeleopPolicy
 from lilac.training.samples import build_samples
 from lilac.world.sim import state_names
@@ -15,7 +15,8 @@ from lilac.world.sim import state_names
 def teleop(encoder, robot):
     from lilac.language.gating import OfflineLabeler
 
-    session = Session({"teleop": TeleopPolicy(OfflineLabeler(encoder))}, robot)
+    # Short episodes keep these tests fast; the minimum length is tested in test_session.
+    session = Session({"teleop": TeleopPolicy(OfflineLabeler(encoder))}, robot, SessionConfig(min_episode_frames=1))
     session.reset("clean-trash", 3)
     return session
 

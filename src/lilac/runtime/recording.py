@@ -4,13 +4,51 @@ A frame's action is the pose change the robot actually achieved from that frame 
 the gripper event between them), as the data generator records it. A real arm is still moving
 when a tick returns, so each frame is written one tick late, when the next pose is known; on the
 desk the numbers are the same as reading the pose right after the step.
+
+Committing an episode (several fsynced files, and the video streams' encoding) is slow: a median
+of 7 ms here without cameras, with 400 ms spikes on a shared disk. So the session ends an episode
+under its lock (``finish``: cheap) and commits it after releasing it (``Finished.commit``); the
+next episode's frames are not recorded until that commit is done (on a spike, its first ticks).
 """
 
 from __future__ import annotations
 
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 
 from lilac.data.generate import achieved_action
+
+
+def free_space_shortfall(root: Path, min_free_mb: float) -> str | None:
+    """Why the disk holding ``root`` is too full to record on, or None if it is not."""
+    probe = root
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free_mb = shutil.disk_usage(probe).free / 2**20
+    if free_mb >= min_free_mb:
+        return None
+    return f"{free_mb:,.0f} MB free on the record disk, under the {min_free_mb:,.0f} MB guard"
+
+
+@dataclass
+class Finished:
+    """An ended episode of record mode, its frames written to the recorder, waiting to be committed."""
+
+    recording: Recording
+    frames: int
+
+    def commit(self) -> int:
+        try:
+            return self.recording.recorder.end_episode()
+        finally:
+            self.recording.committing = False
+
+    def discard(self) -> None:
+        self.recording.recorder.abort_episode()
+        self.recording.committing = False
 
 
 class Recording:
@@ -19,6 +57,7 @@ class Recording:
         self.recorder = recorder
         self._sim, self._rig = sim, None
         self._open = False
+        self.committing = False  # an ended episode is being written: the next one waits
         self.begin()
 
     def begin(self) -> None:
@@ -31,6 +70,8 @@ class Recording:
 
     def frame(self, session, state, pose, closed: bool) -> None:
         """The robot's state before this tick's step (the frame's achieved action follows next tick)."""
+        if self.committing:
+            return  # the last episode is still being written; this one starts when it is
         self._flush(pose, closed)
         policy = session.policy
         if policy.current is None:
@@ -91,8 +132,8 @@ class Recording:
             if self._open and last >= start:
                 self.recorder.add_event(text, kind, start, last)
 
-    def end(self, session, pose: tuple[np.ndarray, np.ndarray], closed: bool) -> int | None:
-        """Commit the episode (None if it has no frames); ``pose``/``closed``: the robot now."""
+    def finish(self, session, pose: tuple[np.ndarray, np.ndarray], closed: bool) -> Finished | None:
+        """End the episode, ready to commit (None if it has no frames); ``pose``/``closed``: the robot now."""
         if not self._open:
             return None
         self._close_corrections(len(self.open_corrections))  # while the episode is still open
@@ -100,4 +141,5 @@ class Recording:
         self._open = False
         origin = {"task": session.task, "condition": session.condition, "z": self.z, "stack": self.stack_log}
         self.recorder.set_origin({**origin, "subtasks": session.subtasks})
-        return self.recorder.end_episode()
+        self.committing = True
+        return Finished(self, self.frames)
