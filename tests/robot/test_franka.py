@@ -4,6 +4,7 @@ Every motion here is read back from the robot's own reported pose; the robot run
 so the tests step the session at 10 Hz on the wall clock, as the app's control loop does.
 """
 
+import contextlib
 import math
 import time
 
@@ -108,6 +109,8 @@ def test_a_refused_motion_is_a_fault_the_person_is_told_and_the_arm_holds(sessio
 
     robot = session.robot
     home = list(robot.config.home)
+    with contextlib.suppress(franky.ControlException):  # an earlier hold's preemption, not this test's
+        robot._robot.poll_motion()
     robot._robot.move(franky.JointMotion(home), asynchronous=True)  # another motion is running
     run(session, 1, z=[1.0, 0, 0, 0, 0, 0])  # the velocity command is refused by franky
     assert session.fault and "robot fault" in session.messages[-1]

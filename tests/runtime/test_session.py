@@ -11,6 +11,7 @@ from lilac.data.validate import validate
 from lilac.runtime.policy import Policy
 from lilac.runtime.session import Session, SessionConfig, SessionError
 from lilac.world.sim import state_names
+from tests.robot_fixtures import wait_until
 
 
 class Clock:
@@ -265,3 +266,29 @@ def test_record_mode_limits_short_episodes_and_disk_space(tiny_runs, encoder, ro
     assert session.snapshot()["recording"] is False
     assert any(m.startswith("recording stopped:") for m in session.messages)
     assert len(load(tmp_path / "r").episodes) == 2
+
+
+def test_an_instruction_selects_its_task(session):
+    session.reset("clean-trash", 4, "lilac")
+    drawer = next(e.text for e in session.policy.index.exemplars if e.meaning == "open-drawer")
+    session.say(drawer)
+    assert session.task == "open-drawer" and session.snapshot()["task"] == "open-drawer"
+    assert set(session.subtasks) == {"reach", "grasp", "transfer", "complete"}
+
+
+def test_record_mode_ends_an_unattended_episode(session, tmp_path):
+    session.start_recording(tmp_path / "r")
+    session.say(instruction(session))
+    session.say(correction(session))
+    steer(session, [1.0, 0.0], 4)
+    for _ in range(70):  # 7 s with no input: the page left
+        session.tick()
+        session.clock_control.now += 0.1
+    saved = wait_until(lambda: "saved episode 0" in session.messages, 10)  # written on its own thread
+    assert saved, list(session.messages)
+    first = load(tmp_path / "r").episodes[0]
+    assert first["length"] < 4 + 60  # ended while held, not at the end of the idle ticks
+    steer(session, [1.0, 0.0], 3)  # the person is back: a new episode, the correction still in force
+    assert session.stop_recording() == 1
+    data = load(tmp_path / "r")
+    assert [e["utterance"] for e in data.events(data.episodes[1])] == [correction(session)]

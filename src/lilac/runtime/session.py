@@ -55,6 +55,9 @@ class SessionConfig:
     """Record mode saves no episode shorter than this (a reset storm must not fill the disk)."""
     min_free_mb: float = 1024.0
     """Record mode stops (with a message) when the record disk has less free space than this."""
+    record_idle_seconds: float = 5.0
+    """Record mode ends (saves) the episode after the robot has been held this long for want of
+    input (the page left or the person stopped): a new episode starts when input comes back."""
 
 
 class SessionError(ValueError):
@@ -81,6 +84,7 @@ class Session:
         self.fault: str | None = None  # why the robot is held by a fault, until the stick is let go
         self.lost: str | None = None  # the robot is gone: why; cleared by a reset that reconnects
         self._recording: Recording | None = None
+        self._unattended = False  # record mode ended an episode for want of input, and input is still gone
         self._track = None
         self.subtasks: dict[str, bool] = {}
         self.messages: deque[str] = deque(maxlen=20)
@@ -168,10 +172,19 @@ class Session:
                 reply = match.as_dict()
             if reply["accepted"]:
                 self._stopped = match.act == "stop"
+                if match.act == "instruction" and match.meaning in TASKS and match.meaning != self.task:
+                    self._switch_task(match.meaning)
                 if self._recording:
                     self._recording.language(match, self.policy)
             self.messages.append(_describe(reply))
             return reply
+
+    def _switch_task(self, task: str) -> None:
+        """An instruction for another task selects it: its subtasks are judged from now on (same scene)."""
+        self.task = task
+        self._track = self.robot.track(task)
+        self.subtasks = self._track() if self._track else {}
+        self.messages.append(f"task: {task}")
 
     def pop(self) -> dict:
         with self.lock:
@@ -238,8 +251,7 @@ class Session:
         with self.lock:
             if self._recording is None:
                 self._recording = Recording(recorder, sim)
-                # Corrections already in force are events from the recording's first frame.
-                self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
+                self._reopen_corrections()
 
     def stop_recording(self) -> int | None:
         """End record mode; returns the index of the episode committed, if any."""
@@ -319,6 +331,27 @@ class Session:
                 self._tick()
             except RobotError as exc:
                 self._lose(str(exc))
+                return
+            idle = self._idle_episode()
+        if idle is not None:  # written on its own thread: the control loop never waits for the disk
+            threading.Thread(target=self._commit, args=(idle,), name="lilac-commit", daemon=True).start()
+
+    def _idle_episode(self) -> Finished | None:
+        """Under the lock: the recorded episode, finished, once input has been gone for
+        ``record_idle_seconds`` (an unattended episode must not keep recording a still robot)."""
+        stale_for = self.clock() - self._stick[1] - self.config.watchdog_seconds
+        if not self._recording or not self._recording.frames or stale_for < self.config.record_idle_seconds:
+            return None
+        self.messages.append(f"no input for {stale_for + self.config.watchdog_seconds:.0f} s: episode ended")
+        finished = self._finish_recording()
+        self._recording.begin()
+        self._reopen_corrections()
+        self._unattended = True  # nothing is recorded until input comes back
+        return finished
+
+    def _reopen_corrections(self) -> None:
+        """Corrections already in force are events from the new recorded episode's first frame."""
+        self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
 
     def _tick(self) -> None:
         robot = self.robot
@@ -341,7 +374,8 @@ class Session:
         if moving and seq != self._applied_seq:
             self.input_delays.append(now - arrived)
             self._applied_seq = seq
-        if self._recording and ready:  # a homing arm is not demonstrating anything
+        self._unattended = self._unattended and self.watchdog_tripped()  # input is back: record again
+        if self._recording and ready and not self._unattended:  # a homing or unattended arm shows nothing
             self._recording.frame(self, state, robot.tcp_pose(), robot.gripper_closed)
         if held and ready:
             robot.hold()
