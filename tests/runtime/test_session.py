@@ -33,7 +33,9 @@ def session(tiny_runs, encoder, robot):
 
 
 def instruction(session) -> str:
-    return next(e.text for e in session.policy.index.exemplars if e.kind == "instruction")
+    """An instruction for the session's own task (one for another task would switch tasks)."""
+    instructions = [e for e in session.policy.index.exemplars if e.kind == "instruction"]
+    return next((e.text for e in instructions if e.meaning == session.task), instructions[0].text)
 
 
 def correction(session) -> str:
