@@ -27,7 +27,8 @@ def test_world_check_prints_one_json_object():
 def test_world_render_writes_a_video(tmp_path: Path):
     out = tmp_path / "drawer.gif"
     proc = run(
-        "world", "render", "--task", "open-drawer", "--seed", "2", "--out", str(out), "--width", "96", "--height", "72"
+        *("world", "render", "--task", "open-drawer", "--seed", "2", "--out", str(out)),
+        *("--width", "96", "--height", "72", "--json"),
     )
     assert proc.returncode == 0, proc.stderr
     frames = imageio.mimread(out)
@@ -41,19 +42,43 @@ def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path):
     proc = run("world", "render", "--out", str(tmp_path / "video.avi"))
     assert proc.returncode == 2 and ".mp4 or .gif" in proc.stderr
     proc = run("nonsense")
-    assert proc.returncode == 2 and "usage: lilac" in proc.stderr
+    assert proc.returncode == 2 and "unknown command 'nonsense'" in proc.stderr
+
+
+def test_commands_groups_and_help_exit_as_a_shell_expects():
+    proc = run("trian")
+    assert (
+        proc.returncode == 2 and proc.stderr.strip() == "lilac: unknown command 'trian' (did you mean `lilac train`?)"
+    )
+    proc = run("data", "valdiate")
+    assert proc.returncode == 2 and "did you mean `lilac data validate`" in proc.stderr
+    proc = run()
+    assert proc.returncode == 2 and "usage: lilac" in proc.stderr  # no command to run
+    proc = run("world", "--help")
+    assert proc.returncode == 0 and "lilac world render" in proc.stdout and "lilac train " not in proc.stdout
+    assert run("--help").returncode == 0
+
+
+def test_output_cut_short_by_its_reader_is_not_a_traceback():
+    with subprocess.Popen([*LILAC, "--help"], stdout=subprocess.PIPE, stderr=subprocess.PIPE) as proc:
+        proc.stdout.close()  # like `| head` that has already gone
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=120) == 141 and "Traceback" not in err
 
 
 def test_data_validate_and_info(tiny_dataset, tmp_path: Path):
     proc = run("data", "validate", str(tiny_dataset), "--json")
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["ok"]
+    proc = run("data", "validate", "--data", str(tiny_dataset))  # the flag every other command takes
+    assert proc.returncode == 0 and proc.stdout.strip().endswith("frames") and "{" not in proc.stdout
     plot = tmp_path / "paths.png"
     proc = run("data", "info", str(tiny_dataset), "--plot", str(plot), "--json")
     assert proc.returncode == 0, proc.stderr
     info = json.loads(proc.stdout)
     assert set(info["per_task"]) == {"clean-trash", "transfer-pen", "open-drawer", "insert-book", "water-plant"}
     assert plot.stat().st_size > 10_000
+    assert not (tiny_dataset / "meta" / "ee_paths.png").exists()  # looking never writes into the dataset
 
 
 def test_data_commands_refuse_bad_paths(tmp_path: Path):
@@ -103,3 +128,15 @@ def test_language_eval_reports_the_splits_as_text_and_json(tiny_dataset):
     proc = run("language", "eval", "--data", str(tiny_dataset), "--split", "tune", "--json")
     report = json.loads(proc.stdout)
     assert set(report) == {"exemplars", "threshold", "tune"} and len(report["tune"]["sweep"]) >= 5
+
+
+def test_world_render_rolls_out_a_trained_run_with_the_simulated_operator(tiny_runs, tmp_path: Path):
+    out = tmp_path / "lilac.gif"
+    proc = run(
+        *("world", "render", "--run", str(tiny_runs / "lilac"), "--task", "open-drawer", "--seed", "1"),
+        *("--max-seconds", "1.5", "--out", str(out), "--width", "96", "--height", "72", "--json"),
+    )
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    assert report["by"].startswith("lilac run") and report["steps"] == 15 and set(report["subtasks"]) >= {"reach"}
+    assert len(imageio.mimread(out)) == 15 and None not in report.values()

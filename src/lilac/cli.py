@@ -6,6 +6,8 @@ Errors the user can fix (a bad task name, a missing file) end in one line on std
 
 from __future__ import annotations
 
+import difflib
+import os
 import sys
 from collections.abc import Callable
 
@@ -33,6 +35,7 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("data", "info"): (data_commands.InfoArgs, data_commands.run_info),
     ("data", "view"): (data_commands.ViewArgs, data_commands.run_view),
     ("data", "upgrade"): (data_commands.UpgradeArgs, data_commands.run_upgrade),
+    ("data", "replay"): (data_commands.ReplayArgs, data_commands.run_replay),
     ("language", "label"): (language_commands.LabelArgs, language_commands.run_label),
     ("language", "match"): (language_commands.MatchArgs, language_commands.run_match),
     ("language", "eval"): (language_commands.EvalArgs, language_commands.run_eval),
@@ -54,29 +57,76 @@ def _fill_flag_defaults(argv: list[str], defaults: dict[str, str]) -> list[str]:
     return out
 
 
-def _usage() -> str:
-    lines = ["usage: lilac <group> <command> [options]   (lilac <group> <command> --help)", "", "commands:"]
+# A command's first argument may name its directory without the flag: `lilac data validate DIR`.
+POSITIONAL_FLAG: dict[tuple[str, ...], str] = {
+    ("info",): "--run",
+    ("data", "validate"): "--data",
+    ("data", "info"): "--data",
+    ("data", "view"): "--data",
+    ("data", "upgrade"): "--data",
+    ("data", "replay"): "--data",
+}
+
+
+def _positional_as_flag(argv: list[str], flag: str | None) -> list[str]:
+    if flag and argv and not argv[0].startswith("-"):
+        return [flag, *argv]
+    return argv
+
+
+def _usage(group: str | None = None) -> str:
+    usage = f"lilac {group} <command>" if group else "lilac [group] <command>"
+    lines = [f"usage: {usage} [options]   (lilac [group] <command> --help)", "", "commands:"]
     for key, (args_type, _) in COMMANDS.items():
-        summary = (args_type.__doc__ or "").strip().splitlines()[0]
-        lines.append(f"  lilac {' '.join(key):<16} {summary}")
+        if group is None or key[0] == group:
+            summary = (args_type.__doc__ or "").strip().splitlines()[0]
+            lines.append(f"  lilac {' '.join(key):<20} {summary}")
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+def _unknown(argv: list[str]) -> str:
+    """The one-line complaint about a command that does not exist, with the nearest real one."""
+    groups = {k[0] for k in COMMANDS if len(k) == 2}
+    words = argv[:2] if argv[0] in groups and len(argv) > 1 and not argv[1].startswith("-") else argv[:1]
+    names = [" ".join(k) for k in COMMANDS] + sorted(groups)
+    close = difflib.get_close_matches(" ".join(words), names, n=1, cutoff=0.6)
+    hint = f" (did you mean `lilac {close[0]}`?)" if close else " (`lilac --help` lists the commands)"
+    return f"lilac: unknown command {' '.join(words)!r}{hint}"
+
+
+def _dispatch(argv: list[str]) -> int:
     key = next((k for k in (tuple(argv[:2]), tuple(argv[:1])) if k in COMMANDS), None)
     if key is None:
-        asked_for_help = not argv or argv[0] in ("-h", "--help")
-        print(_usage(), file=sys.stdout if asked_for_help else sys.stderr)
-        return 0 if asked_for_help else 2
+        groups = {k[0] for k in COMMANDS if len(k) == 2}
+        asked_for_help = any(a in ("-h", "--help") for a in argv[:2])
+        if not argv or argv[0] in ("-h", "--help") or (argv[0] in groups and (len(argv) == 1 or asked_for_help)):
+            group = argv[0] if argv and argv[0] in groups else None
+            print(_usage(group), file=sys.stdout if asked_for_help else sys.stderr)
+            return 0 if asked_for_help else 2  # a bare `lilac` or `lilac data` names no command to run
+        print(_unknown(argv), file=sys.stderr)
+        return 2
     args_type, run = COMMANDS[key]
-    rest = _fill_flag_defaults(argv[len(key) :], FLAG_DEFAULTS.get(key, {}))
+    rest = _positional_as_flag(argv[len(key) :], POSITIONAL_FLAG.get(key))
+    rest = _fill_flag_defaults(rest, FLAG_DEFAULTS.get(key, {}))
     args = tyro.cli(args_type, args=rest, prog=f"lilac {' '.join(key)}")
     try:
         return int(run(args) or 0)
     except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:  # RobotError too
         print(f"lilac {' '.join(key)}: error: {exc}", file=sys.stderr)
         return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        code = _dispatch(argv)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler, rather than at exit
+        return code
+    except BrokenPipeError:
+        # The reader (`| head`) went away: not an error of ours. Point stdout at /dev/null so the
+        # interpreter's final flush does not raise again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + 13  # as a shell reports a process ended by SIGPIPE
 
 
 if __name__ == "__main__":

@@ -88,3 +88,13 @@ def test_missing_tasks_table(broken_copy):
     (broken_copy / "meta" / "tasks.parquet").unlink()
     problems = _problems(broken_copy)
     assert problems[0] == "meta/tasks.parquet: missing or empty"
+
+
+def test_a_dataset_being_recorded_into_is_not_broken(tmp_path):
+    from lilac.data.recorder import Recorder
+
+    with Recorder.open(tmp_path / "recorded", state_names()) as recorder:
+        recorder.begin_episode(source="recorded", task="open the drawer", scene_seed=1)
+        report = validate(tmp_path / "recorded", state_names())
+        assert report["ok"] and report["problems"] == [] and report["frames"] == 0
+        assert any("no episode committed yet" in w for w in report["warnings"])

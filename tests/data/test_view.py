@@ -26,11 +26,13 @@ def test_page_shows_the_episodes_utterances_and_events(tiny_dataset, tmp_path):
         write_view(tiny_dataset, 999, tmp_path / "x.html")
 
 
-def test_command_writes_into_the_dataset_by_default(tiny_dataset, capsys):
+def test_command_writes_beside_the_dataset_and_leaves_it_unchanged(tiny_dataset, capsys):
+    before = sorted(p.relative_to(tiny_dataset) for p in tiny_dataset.rglob("*"))
     assert run_view(ViewArgs(tiny_dataset, episode=1)) == 0
-    out = tiny_dataset / "meta" / "view" / "episode-000001.html"
+    out = tiny_dataset.parent / f"{tiny_dataset.name}-episode-000001.html"
     assert str(out) in capsys.readouterr().out and out.stat().st_size > 10_000
-    shutil.rmtree(out.parent)
+    assert sorted(p.relative_to(tiny_dataset) for p in tiny_dataset.rglob("*")) == before
+    out.unlink()
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")

@@ -90,3 +90,28 @@ def test_without_retrieval_the_model_sees_the_words_said(tiny_run, encoder, sim)
         p.set_instruction("could you bin that scrap of paper")  # a held-out paraphrase
         spaces.append(p.bases(state))
     assert not np.allclose(spaces[0], spaces[1])
+
+
+def test_wrong_or_non_finite_states_are_refused_by_name(policy, tiny_runs, encoder, sim):
+    policy.set_instruction(next(e.text for e in policy.index.exemplars if e.kind == "instruction"))
+    with pytest.raises(ValueError, match=r"state_dim 56 .*got shape \(10,\)"):
+        policy.act(np.zeros(10), z=[0.5, 0.0])
+    state = sim.state().copy()
+    state[3] = np.nan
+    with pytest.raises(ValueError, match=f"NaN or infinite values: {state_names()[3]}"):
+        policy.act(state, z=[0.5, 0.0])
+    imitation = Policy.load(tiny_runs / "imitation", encoder=encoder)
+    imitation.set_instruction(policy.instruction.text)
+    with pytest.raises(ValueError, match="history"):
+        imitation.act(np.stack([sim.state()[:10]] * 3))
+
+
+def test_a_lila_run_refuses_corrections_as_the_app_does(tiny_runs, encoder):
+    lila = Policy.load(tiny_runs / "lila", encoder=encoder)
+    lila.set_instruction(next(e.text for e in lila.index.exemplars if e.kind == "instruction"))
+    correction = next(e.text for e in lila.index.exemplars if e.kind == "directional")
+    match = lila.push(correction)
+    assert not match.accepted and not lila.stack and "takes no corrections" in match.reason
+    assert not lila.say(correction).accepted and not lila.stack
+    lila.takes_corrections = True  # the study's no-gating ablation: the ungated model, corrected
+    assert lila.push(correction).accepted and len(lila.stack) == 1

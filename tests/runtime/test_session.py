@@ -294,3 +294,31 @@ def test_record_mode_ends_an_unattended_episode(session, tmp_path):
     assert session.stop_recording() == 1
     data = load(tmp_path / "r")
     assert [e["utterance"] for e in data.events(data.episodes[1])] == [correction(session)]
+
+
+def test_two_runs_of_one_kind_are_served_side_by_side(tiny_runs, encoder, robot, tmp_path):
+    from lilac.commands.app import condition_name
+
+    first = Policy.load(tiny_runs / "lilac", encoder=encoder)
+    second = Policy.load(tiny_runs / "lilac", encoder=encoder)
+    assert condition_name("lilac", tmp_path / "runs-seed2" / "lilac", {}) == "lilac"
+    assert condition_name("lilac", tmp_path / "runs-seed2" / "lilac", {"lilac": first}) == "lilac-runs-seed2"
+    assert condition_name("lilac", tmp_path / "lilac-b", {"lilac": first}) == "lilac-b"
+    with pytest.raises(ValueError, match="another name"):
+        condition_name("lilac", tmp_path / "lilac-b", {"lilac": first, "lilac-b": first})
+    s = Session({"lilac": first, "lilac-seed2": second}, robot=robot, config=SessionConfig(min_episode_frames=1))
+    s.reset("open-drawer", 4, "lilac-seed2")
+    assert s.policy is second
+    s.say(instruction(s))
+    assert s.say(correction(s))["accepted"]
+    with pytest.raises(SessionError, match="model kind and a label"):
+        Session({"lilac seed": first}, robot=robot)
+
+
+def test_a_lila_condition_refuses_corrections(tiny_runs, encoder, robot):
+    lila = Policy.load(tiny_runs / "lila", encoder=encoder)
+    s = Session({"lila": lila}, robot=robot)
+    s.reset("open-drawer", 4, "lila")
+    s.say(instruction(s))
+    reply = s.say(correction(s))
+    assert not reply["accepted"] and "takes no corrections" in reply["reason"] and not lila.stack

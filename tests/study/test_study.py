@@ -67,6 +67,25 @@ def test_cli_study_errors_are_one_line(tmp_path, capsys):
     assert "no dataset" in capsys.readouterr().err
 
 
+def test_a_refused_study_writes_nothing_and_says_how_to_go_on(tiny_dataset, tiny_runs, tmp_path, capsys):
+    runs = tmp_path / "runs"
+    shutil.copytree(tiny_runs, runs, ignore=shutil.ignore_patterns("imitation"))
+    out = tmp_path / "out"
+    assert main(["study", "--data", str(tiny_dataset), "--runs", str(runs), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "no imitation run" in err and "--conditions lila lilac" in err and not out.exists()
+
+
+def test_h1_without_all_three_conditions_says_why_it_was_not_tested():
+    from lilac.study.episode import EpisodeRecord
+    from lilac.study.report import markdown, results
+
+    record = EpisodeRecord("lilac", "open-drawer", 1, dict.fromkeys(SUBTASKS, True), 5, 0.5, "open the drawer")
+    table = markdown(results([record.as_dict()], ["lilac"], ["open-drawer"], {"max_seconds": 4.0}))
+    assert "H1 (LILAC > Imitation and LILA on grasp, transfer, complete): not tested (H1 needs all three" in table
+    assert "None" not in table
+
+
 def test_study_trains_what_is_missing_and_runs_ablations(tiny_dataset, tmp_path, cache):
     config = StudyConfig(
         episodes=1,

@@ -1,9 +1,16 @@
 import json
+import os
+import stat
 
 import numpy as np
+import pytest
 
-from lilac.training.run import read_config
+from lilac.cli import main
+from lilac.data.dataset import combine, load
+from lilac.training.run import RunError, read_config
 from lilac.training.train import TrainConfig, train
+
+QUICK = TrainConfig(epochs=1, val_episodes=2)
 
 
 def test_run_directory_is_self_contained(tiny_run):
@@ -49,3 +56,61 @@ def test_imitation_and_lila_train(tiny_dataset, encoder, tmp_path):
             progress=False,
         )
         assert summary["model"] == kind and np.isfinite(summary["val_loss"])
+
+
+def test_an_existing_run_is_replaced_only_with_force_and_only_once_the_new_one_is_complete(
+    tiny_dataset, encoder, tmp_path
+):
+    run = tmp_path / "run"
+    train(tiny_dataset, run, QUICK, encoder=encoder, progress=False)
+    weights = (run / "model.safetensors").read_bytes()
+    with pytest.raises(RunError, match="--force"):
+        train(tiny_dataset, run, QUICK, encoder=encoder, progress=False)
+    bad = TrainConfig(epochs=1, val_episodes=10_000)  # fails after the run has started
+    with pytest.raises(ValueError, match="val-episodes"):
+        train(tiny_dataset, run, bad, encoder=encoder, progress=False, overwrite=True)
+    assert (run / "model.safetensors").read_bytes() == weights  # the old run is whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no half-written folder left
+    train(tiny_dataset, run, TrainConfig(epochs=2, val_episodes=2), encoder=encoder, progress=False, overwrite=True)
+    assert len((run / "metrics.jsonl").read_text().splitlines()) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"), [("--epochs", "0"), ("--val-episodes", "0"), ("--val-episodes", "-1"), ("--lr", "0")]
+)
+def test_settings_that_cannot_train_are_one_line_errors_that_write_nothing(tiny_dataset, tmp_path, capsys, flag, value):
+    out = tmp_path / "run"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(out), flag, value]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and flag in err and not out.exists()
+
+
+def test_the_default_run_folder_is_named_after_the_model(tiny_dataset, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["train", "--model", "lila", "--data", str(tiny_dataset), "--epochs", "1", "--val-episodes", "2"]) == 0
+    assert (tmp_path / "out" / "runs" / "lila" / "config.json").exists()
+    printed = capsys.readouterr().out
+    assert "wrote out/runs/lila" in printed and "{" not in printed and "best epoch: 0" in printed
+
+
+def test_runs_and_datasets_are_readable_as_the_umask_allows(tiny_dataset, encoder, tmp_path):
+    previous = os.umask(0o022)
+    try:
+        train(tiny_dataset, tmp_path / "run", QUICK, encoder=encoder, progress=False)
+    finally:
+        os.umask(previous)
+    for path in [tmp_path / "run", *(tmp_path / "run").iterdir()]:
+        mode = stat.S_IMODE(path.stat().st_mode)
+        assert mode == (0o755 if path.is_dir() else 0o644), (path.name, oct(mode))
+
+
+def test_training_on_several_datasets_together(tiny_dataset, encoder, tmp_path):
+    one = load(tiny_dataset)
+    both = combine([tiny_dataset, tiny_dataset])
+    assert len(both.episodes) == 2 * len(one.episodes) and len(both.states) == 2 * len(one.states)
+    assert [row["episode_index"] for row in both.episodes] == list(range(2 * len(one.episodes)))
+    assert both.tasks == one.tasks and both.episodes[-1]["dataset_episode_index"] == one.episodes[-1]["episode_index"]
+    summary = train([tiny_dataset, tiny_dataset], tmp_path / "run", QUICK, encoder=encoder, progress=False)
+    assert summary["train_samples"] + summary["val_samples"] > 1.9 * len(one.states)
+    assert len(summary["dataset"]["path"]) == 2 and summary["dataset"]["fingerprint"] == both.fingerprint()

@@ -78,9 +78,7 @@ def serve(args: ServeArgs) -> int:
         policies = {}
         for run in args.run:
             policy = Policy.load(run, encoder=encoder, state_names=robot.state_names, objects=robot.objects())
-            if policy.kind in policies:
-                raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
-            policies[policy.kind] = policy
+            policies[condition_name(policy.kind, run, policies)] = policy
         if args.teleop or args.kinesthetic:
             from lilac.language.gating import OfflineLabeler
             from lilac.runtime.teleop import KinestheticPolicy, TeleopPolicy
@@ -123,6 +121,20 @@ def make_serve_robot(args: ServeArgs):
     return make_robot("franka", host=args.robot_ip, site=load_site(args.site), config=config)
 
 
+def condition_name(kind: str, run: Path, taken) -> str:
+    """A run's condition: its model kind, or for a second run of that kind, the kind and the run's
+    folder name (two seeds of LILAC side by side: lilac and lilac-seed2)."""
+    if kind not in taken:
+        return kind
+    folder = run.resolve()
+    folder = folder.parent if folder.name == kind else folder  # runs-seed2/lilac: its parent names it
+    label = re.sub(r"-+", "-", re.sub(r"[^A-Za-z0-9_.-]+", "_", folder.name)).strip("_-") or "run"
+    name = label if label.startswith(f"{kind}-") else f"{kind}-{label}"
+    if name in taken:
+        raise ValueError(f"{run}: a second run that would be served as {name!r}; give its folder another name")
+    return name
+
+
 def demo(args: DemoArgs) -> int:
     from tqdm import tqdm
 
@@ -136,6 +148,6 @@ def demo(args: DemoArgs) -> int:
     models = ["lilac", "lila"] + (["imitation"] if args.imitation else [])
     for model in models:
         if not (args.runs / model / "config.json").exists():
-            train(args.data, args.runs / model, TrainConfig(model=model))
+            train(args.data, args.runs / model, TrainConfig(model=model), overwrite=True)  # an unfinished run
     runs = tuple(args.runs / m for m in ("lilac", "lila", "imitation") if (args.runs / m / "config.json").exists())
     return serve(ServeArgs(run=runs, host=args.host, port=args.port, record_dir=args.record_dir, token=args.token))

@@ -10,6 +10,7 @@ from typing import Annotated
 
 import tyro
 
+from lilac.commands.output import lines
 from lilac.data.generate import GenerateConfig, generate
 
 
@@ -17,7 +18,7 @@ from lilac.data.generate import GenerateConfig, generate
 class GenerateArgs:
     """Generate demonstrations and correction demonstrations into a new dataset."""
 
-    out: Path = Path("data/default")
+    out: Path = Path("out/data")
     """Dataset directory to create (must not exist, or be empty)."""
     config: Annotated[GenerateConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=GenerateConfig)
     json: bool = False
@@ -28,20 +29,37 @@ class GenerateArgs:
 class ViewArgs:
     """Write one episode as a self-contained HTML page: utterances, events, actions, state, videos."""
 
-    root: Annotated[Path, tyro.conf.Positional]
-    """Dataset directory."""
+    data: Path = Path("out/data")
+    """Dataset directory (also accepted as the first argument: `lilac data ... DIR`)."""
     episode: int = 0
     """Episode index."""
     out: Path | None = None
-    """Where to write the page (default: DIR/meta/view/episode-NNNNNN.html)."""
+    """Where to write the page (default: beside the dataset, DIR-episode-NNNNNN.html)."""
+
+
+@dataclass
+class ReplayArgs:
+    """Replay one recorded episode on the simulated desk (its scene seed, its actions) and report how
+    closely it retraces the recorded hand path and which subtasks it does; optionally as a video."""
+
+    data: Path = Path("out/data")
+    """Dataset directory (also accepted as the first argument: `lilac data ... DIR`)."""
+    episode: int = 0
+    """Episode index."""
+    out: Path | None = None
+    """Also write a video of the replay (.mp4 or .gif)."""
+    camera: str = "overview"
+    """The video's camera."""
+    json: bool = False
+    """Print one JSON object."""
 
 
 @dataclass
 class UpgradeArgs:
     """Bring a dataset of lilac's first layout to the current one (LeRobot v3 tasks, episode stats), in place."""
 
-    root: Annotated[Path, tyro.conf.Positional]
-    """Dataset directory."""
+    data: Path = Path("out/data")
+    """Dataset directory (also accepted as the first argument: `lilac data ... DIR`)."""
     json: bool = False
     """Print what changed as JSON."""
 
@@ -50,8 +68,8 @@ class UpgradeArgs:
 class ValidateArgs:
     """Check a dataset: schema, state names against the robot, NaN/inf, lengths, event ranges."""
 
-    root: Annotated[Path, tyro.conf.Positional]
-    """Dataset directory."""
+    data: Path = Path("out/data")
+    """Dataset directory (also accepted as the first argument: `lilac data ... DIR`)."""
     site: Path | None = None
     """A real robot's site file: check the state names against it (default: the simulated desk's)."""
     json: bool = False
@@ -62,10 +80,10 @@ class ValidateArgs:
 class InfoArgs:
     """Counts per task and per utterance kind, and a 3D plot of the end-effector paths per task."""
 
-    root: Annotated[Path, tyro.conf.Positional]
-    """Dataset directory."""
+    data: Path = Path("out/data")
+    """Dataset directory (also accepted as the first argument: `lilac data ... DIR`)."""
     plot: Path | None = None
-    """Where to write the path plot (default: DIR/meta/ee_paths.png)."""
+    """Where to write the path plot (default: beside the dataset, DIR-ee_paths.png; info never writes into it)."""
     json: bool = False
     """Print one JSON object."""
 
@@ -82,15 +100,15 @@ def run_generate(args: GenerateArgs) -> int:
 
     with tqdm(total=len(TASKS) * config.demos_per_task, desc="demos", unit="demo", disable=args.json) as bar:
         summary = generate(args.out, config, progress=bar.update)
-    print(json.dumps(summary) if args.json else f"wrote {args.out}: {summary}")
+    print(json.dumps(summary) if args.json else f"wrote {args.out}\n" + lines(summary))
     return 0 if not summary["failed"] else 1
 
 
 def run_validate(args: ValidateArgs) -> int:
     from lilac.data.validate import validate
 
-    if not args.root.exists():
-        raise FileNotFoundError(f"{args.root}: no such directory")
+    if not args.data.exists():
+        raise FileNotFoundError(f"{args.data}: no such directory")
     if args.site is not None:
         from lilac.robot.site import load_site, site_state_names
 
@@ -99,7 +117,7 @@ def run_validate(args: ValidateArgs) -> int:
         from lilac.world.sim import state_names
 
         names = state_names()
-    report = validate(args.root, names)
+    report = validate(args.data, names)
     if args.json:
         print(json.dumps(report))
     else:
@@ -107,7 +125,8 @@ def run_validate(args: ValidateArgs) -> int:
             print(f"problem: {line}")
         for line in report["warnings"]:
             print(f"warning: {line}")
-        print(f"{'ok' if report['ok'] else 'NOT ok'}: {report['episodes']} episodes, {report['frames']} frames")
+        kinds = ", ".join(f"{n} {kind}" for kind, n in report["episodes"].items())
+        print(f"{'ok' if report['ok'] else 'NOT ok'}: {kinds} episodes; {report['frames']} frames")
     return 0 if report["ok"] else 1
 
 
@@ -115,11 +134,11 @@ def run_info(args: InfoArgs) -> int:
     from lilac.data.dataset import load
     from lilac.data.summary import counts, plot_paths
 
-    if not args.root.exists():
-        raise FileNotFoundError(f"{args.root}: no such directory")
-    data = load(args.root)
+    if not args.data.exists():
+        raise FileNotFoundError(f"{args.data}: no such directory")
+    data = load(args.data)
     report = counts(data)
-    report["plot"] = str(plot_paths(data, args.plot or args.root / "meta" / "ee_paths.png"))
+    report["plot"] = str(plot_paths(data, args.plot or args.data.parent / f"{args.data.name}-ee_paths.png"))
     if args.json:
         print(json.dumps(report))
     else:
@@ -137,21 +156,51 @@ def run_info(args: InfoArgs) -> int:
 def run_view(args: ViewArgs) -> int:
     from lilac.data.view import write_view
 
-    if not args.root.exists():
-        raise FileNotFoundError(f"{args.root}: no such directory")
-    print(f"wrote {write_view(args.root, args.episode, args.out)}")
+    if not args.data.exists():
+        raise FileNotFoundError(f"{args.data}: no such directory")
+    print(f"wrote {write_view(args.data, args.episode, args.out)}")
     return 0
 
 
 def run_upgrade(args: UpgradeArgs) -> int:
     from lilac.data.upgrade import upgrade
 
-    if not args.root.exists():
-        raise FileNotFoundError(f"{args.root}: no such directory")
-    changed = upgrade(args.root)
+    if not args.data.exists():
+        raise FileNotFoundError(f"{args.data}: no such directory")
+    changed = upgrade(args.data)
     if args.json:
         print(json.dumps(changed))
     else:
         done = [k if v is True else f"{k} ({v})" for k, v in changed.items() if v]
-        print(f"upgraded {args.root}: " + (", ".join(done) if done else "already current, nothing changed"))
+        print(f"upgraded {args.data}: " + (", ".join(done) if done else "already current, nothing changed"))
+    return 0
+
+
+def run_replay(args: ReplayArgs) -> int:
+    from lilac.data.replay import replay
+
+    if not args.data.exists():
+        raise FileNotFoundError(f"{args.data}: no such directory")
+    if args.out is not None and args.out.suffix.lower() not in (".mp4", ".gif"):
+        raise ValueError(f"--out must end in .mp4 or .gif, got {args.out}")
+    frames, renderer = [], None
+
+    def film(sim) -> None:
+        nonlocal renderer
+        if renderer is None:
+            from lilac.world.render import DeskRenderer
+
+            renderer = DeskRenderer(sim, 320, 240, args.camera)
+        frames.append(renderer.frame())
+
+    try:
+        report = replay(args.data, args.episode, on_tick=film if args.out else None)
+    finally:
+        if renderer is not None:
+            renderer.close()
+    if args.out:
+        from lilac.world.render import write_video
+
+        report["video"] = str(write_video(frames, args.out, fps=10))
+    print(json.dumps(report) if args.json else f"replayed episode {args.episode} of {args.data}\n" + lines(report))
     return 0

@@ -9,6 +9,7 @@ from typing import Annotated
 
 import tyro
 
+from lilac.commands.output import lines
 from lilac.training.train import TrainConfig
 
 
@@ -16,10 +17,12 @@ from lilac.training.train import TrainConfig
 class TrainArgs:
     """Train LILAC, LILA or imitation on a dataset into a self-contained run directory."""
 
-    data: Path = Path("out/data")
-    """Dataset directory."""
-    out: Path = Path("runs/lilac")
-    """Run directory to write."""
+    data: tuple[Path, ...] = (Path("out/data"),)
+    """Dataset directory, or several of one robot to train on together (generated data and recordings)."""
+    out: Path | None = None
+    """Run directory to write (default: out/runs/MODEL). It must not exist or be empty, unless --force."""
+    force: bool = False
+    """Replace an existing run at --out (only once the new one is complete)."""
     config: Annotated[TrainConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=TrainConfig)
     json: bool = False
     """Print the summary as JSON."""
@@ -27,10 +30,10 @@ class TrainArgs:
 
 @dataclass
 class InfoArgs:
-    """Describe a run: model, parameters, best epoch, validation loss, training time, dimensions."""
+    """Describe a run: model, size, best epoch, validation loss, training time, dataset, labeler, seed."""
 
-    run: Annotated[Path, tyro.conf.Positional]
-    """Run directory."""
+    run: Path = Path("out/runs/lilac")
+    """Run directory (also accepted as the first argument: `lilac info RUN`)."""
     json: bool = False
     """Print one JSON object."""
 
@@ -38,18 +41,30 @@ class InfoArgs:
 def run_train(args: TrainArgs) -> int:
     from lilac.training.train import train
 
-    if not args.data.exists():
-        raise FileNotFoundError(f"{args.data}: no such dataset (make one with `lilac data generate`)")
-    summary = train(args.data, args.out, args.config, progress=not args.json)
-    print(json.dumps(summary) if args.json else f"wrote {args.out}: {summary}")
+    for root in args.data:
+        if not root.exists():
+            raise FileNotFoundError(f"{root}: no such dataset (make one with `lilac data generate`)")
+    out = args.out or Path("out/runs") / args.config.model
+    summary = train(args.data, out, args.config, progress=not args.json, overwrite=args.force)
+    print(json.dumps(summary) if args.json else f"wrote {out}\n" + lines(summary))
     return 0
 
 
 def run_info(args: InfoArgs) -> int:
     from lilac.training.run import read_config
 
-    summary = read_config(args.run)["summary"]
+    config = read_config(args.run)
+    summary, trained = config["summary"], config["train"]
     keys = ("model", "parameters", "best_epoch", "val_loss", "train_seconds", "state_dim", "action_dim", "latent_dim")
     report = {k: summary[k] for k in keys}
-    print(json.dumps(report) if args.json else "\n".join(f"{k}: {v}" for k, v in report.items()))
+    dataset = summary.get("dataset", {})
+    report |= {
+        "dataset": dataset.get("path"),
+        "dataset_fingerprint": dataset.get("fingerprint"),
+        "labeler": trained.get("labeler"),
+        "seed": trained.get("seed"),
+        "epochs": trained.get("epochs"),
+        "encoder": config.get("encoder"),
+    }
+    print(json.dumps(report) if args.json else lines(report, indent=""))
     return 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +32,7 @@ class CheckArgs:
 
 @dataclass
 class RenderArgs:
-    """Write a video of one expert rollout."""
+    """Write a video of one rollout: the task's scripted expert, or a trained run steered by the simulated operator."""
 
     task: str = "clean-trash"
     """Which task to roll out."""
@@ -40,10 +40,18 @@ class RenderArgs:
     """Scene seed."""
     out: Path = Path("rollout.mp4")
     """Output video, .mp4 or .gif."""
+    run: Path | None = None
+    """A run directory: the study's simulated operator steers it (and corrects, for LILAC) instead of the expert."""
+    operator: str = "default"
+    """With --run: the simulated operator's preset (see `lilac study --help`)."""
+    max_seconds: float = 60.0
+    """With --run: the time limit, as in the study."""
     width: int = 320
     height: int = 240
     camera: str = "overview"
     """A camera of the scene: overview, behind, side, front, or panda/wrist (on the hand)."""
+    json: bool = False
+    """Print one JSON object instead of a line."""
 
 
 def _episode(job: tuple[str, int]) -> EpisodeResult:
@@ -94,8 +102,44 @@ def render(args: RenderArgs) -> int:
     sim = DeskSim()
     renderer = DeskRenderer(sim, args.width, args.height, args.camera)
     frames: list[np.ndarray] = []
-    result = run_expert_episode(sim, task, args.seed, on_tick=lambda s: frames.append(renderer.frame()))
-    renderer.close()
+    try:
+        if args.run is None:
+            result = run_expert_episode(sim, task, args.seed, on_tick=lambda s: frames.append(renderer.frame()))
+            report = {"by": "expert", "subtasks": result.subtasks, "steps": result.steps}
+        else:
+            report = _policy_rollout(args, sim, task, on_tick=lambda s: frames.append(renderer.frame()))
+    finally:
+        renderer.close()
     path = write_video(frames, args.out, fps=sim.config.controller.control_hz)
-    print(json.dumps({"video": str(path), "frames": len(frames), **asdict(result) | {"tick_seconds": None}}))
+    report = {"video": str(path), "task": task, "seed": args.seed, "frames": len(frames), **report}
+    if args.json:
+        print(json.dumps(report))
+    else:
+        done = [k for k, v in report["subtasks"].items() if v]
+        steps = f"{report['steps']} ticks; done: {', '.join(done) or 'nothing'}"
+        print(f"wrote {path}: {task} seed {args.seed} by {report['by']}, {steps}")
     return 0
+
+
+def _policy_rollout(args: RenderArgs, sim, task: str, on_tick) -> dict:
+    """One study episode of the run at ``args.run`` on this scene, as the study runs it."""
+    from lilac.robot.desk import DeskRobot
+    from lilac.runtime.policy import Policy
+    from lilac.study.episode import Condition, run_episode
+    from lilac.study.operator import PRESETS
+
+    if args.operator not in PRESETS:
+        raise ValueError(f"unknown --operator {args.operator!r}; expected one of {', '.join(PRESETS)}")
+    if not args.max_seconds > 0:
+        raise ValueError("--max-seconds must be positive")
+    policy = Policy.load(args.run)
+    condition = Condition(policy.kind, policy.kind, corrections=policy.kind == "lilac")
+    record = run_episode(
+        DeskRobot(sim=sim), policy, condition, task, args.seed, PRESETS[args.operator], args.max_seconds, on_tick
+    )
+    return {
+        "by": f"{policy.kind} run {args.run} with the {args.operator} operator",
+        "subtasks": record.subtasks,
+        "steps": record.steps,
+        "utterances": [words for _, words in record.utterances],
+    }

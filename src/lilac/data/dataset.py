@@ -124,7 +124,8 @@ class Dataset:
         return schema.cameras_of(self.info)
 
     def video_path(self, episode: dict, camera: str) -> Path:
-        return self.root / schema.video_path(episode["episode_index"], camera)
+        root = Path(episode.get("dataset_root", self.root))  # a combined dataset's episode: its own
+        return root / schema.video_path(episode.get("dataset_episode_index", episode["episode_index"]), camera)
 
     def events(self, episode: dict) -> list[dict]:
         return json.loads(episode["events"])
@@ -180,4 +181,50 @@ def load(root: str | Path) -> Dataset:
         episode_index=column("episode_index"),
         frame_index=column("frame_index"),
         task_index=column("task_index"),
+    )
+
+
+def combine(roots: list[str | Path]) -> Dataset:
+    """Several datasets of one robot as one (generated data plus recordings, say): episodes are
+    renumbered in order, the task tables united; each episode keeps where it came from."""
+    if not roots:
+        raise ValueError("no dataset given")
+    parts = [load(root) for root in roots]
+    if len(parts) == 1:
+        return parts[0]
+    first = parts[0]
+    for part in parts[1:]:
+        if part.state_names != first.state_names:
+            raise ValueError(
+                f"{part.root}: its state ({len(part.state_names)} names) is not that of {first.root} "
+                f"({len(first.state_names)}); datasets of different robots or sites cannot train together"
+            )
+    tasks = list(dict.fromkeys(t for part in parts for t in part.tasks))
+    position = {t: i for i, t in enumerate(tasks)}
+    sizes = [max((row["episode_index"] for row in part.episodes), default=-1) + 1 for part in parts]
+    offsets = np.cumsum([0, *sizes[:-1]])
+    episodes = [
+        row
+        | {
+            "episode_index": row["episode_index"] + int(offset),
+            "dataset_root": str(part.root),
+            "dataset_episode_index": row["episode_index"],
+        }
+        for part, offset in zip(parts, offsets, strict=True)
+        for row in part.episodes
+    ]
+    return Dataset(
+        root=first.root,
+        info=first.info,
+        tasks=tasks,
+        episodes=episodes,
+        states=np.concatenate([part.states for part in parts]),
+        actions=np.concatenate([part.actions for part in parts]),
+        episode_index=np.concatenate(
+            [part.episode_index + offset for part, offset in zip(parts, offsets, strict=True)]
+        ),
+        frame_index=np.concatenate([part.frame_index for part in parts]),
+        task_index=np.concatenate(
+            [np.array([position[part.tasks[t]] for t in part.task_index], np.int64) for part in parts]
+        ),
     )

@@ -22,8 +22,6 @@ episode row, so they too are part of the commit.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,24 +33,11 @@ import pyarrow.parquet as pq
 from lilac.data import schema, stats
 from lilac.data.utterances import true_alpha
 from lilac.data.video import EncodedVideo, EpisodeVideo, VideoError
+from lilac.files import atomic_write_bytes
 
 
 class DatasetError(ValueError):
     """A dataset cannot be opened or written as asked."""
-
-
-def atomic_write_bytes(path: Path, payload: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def atomic_write_table(path: Path, table: pa.Table) -> None:

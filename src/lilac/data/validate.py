@@ -34,13 +34,14 @@ def validate(root: str | Path, state_names: tuple[str, ...]) -> dict:
         tasks = read_tasks(root)
     except (DatasetError, OSError) as exc:
         tasks, problems = [], [*problems, f"meta/tasks.parquet: unreadable ({exc})"]
-    if not tasks:
-        problems.append("meta/tasks.parquet: missing or empty")
-
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         rows, tables = read_committed(root)
     notes = [str(w.message) for w in caught]
+    if not rows:  # a dataset being recorded into has no task table until its first episode is saved
+        notes.append("no episode committed yet (one may be open in a recorder)")
+    elif not tasks:
+        problems.append("meta/tasks.parquet: missing or empty")
     if tasks and not tasks_indexed_by_string(root):
         notes.append(f"meta/tasks.parquet: lilac's first layout (LeRobot would read task indices): {UPGRADE}")
     if rows and any(c not in rows[0] for c in schema.EPISODE_COLUMNS):

@@ -174,7 +174,9 @@ def write_view(root: str | Path, episode: int, out: str | Path | None = None) ->
     from lilac.data.recorder import atomic_write_bytes
 
     data = load(root)
-    out = Path(out) if out else Path(root) / "meta" / "view" / f"episode-{episode:06d}.html"
+    root = Path(root)
+    # Beside the dataset, never inside it: a dataset is append-only, and looking must not change it.
+    out = Path(out) if out else root.parent / f"{root.name}-episode-{episode:06d}.html"
     atomic_write_bytes(out, page(data, episode).encode())
     return out
 

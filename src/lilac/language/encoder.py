@@ -37,6 +37,11 @@ class SentenceEncoder:
         os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
         import torch
         from transformers import AutoModel, AutoTokenizer
+        from transformers.utils import logging as transformers_logging
+
+        # Its "Loading weights" bar is noise on every command (and on stderr of --json ones): loading
+        # a 90 MB local model takes a second and has nothing to report.
+        transformers_logging.disable_progress_bar()
 
         model_path = model_path or os.environ.get("LILAC_ENCODER")
         self.path = Path(model_path) if model_path else default_model_path()

@@ -23,12 +23,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import tempfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
+from lilac.files import atomic_write_bytes
 from lilac.world.safety import SafetyLimits
 
 ROBOT_TYPES = ("fr3", "panda")
@@ -136,19 +135,7 @@ def load_site(path: str | Path) -> Site:
 def save_site(site: Site, path: str | Path) -> Path:
     """Write atomically (a crash never leaves half a site file), readable by the group as umask allows."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(site.as_dict(), f, indent=2)
-            f.write("\n")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_bytes(path, (json.dumps(site.as_dict(), indent=2) + "\n").encode())
     return path
 
 

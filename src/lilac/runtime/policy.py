@@ -50,6 +50,8 @@ class Policy(UtteranceStack):
         self._z_scale = np.asarray(norm.get("z_scale") or [1.0] * config["model"]["latent_dim"], dtype=np.float32)
         self._embedding = {e.text: torch.from_numpy(v) for e, v in zip(index.exemplars, index.embeddings, strict=True)}
         self.view_yaw = ROBOT_FRAME  # degrees: where the person looks from (see lilac.language.viewpoint)
+        # LILA and imitation never saw a correction in training; an ablation may still push them.
+        self.takes_corrections = self.kind == "lilac"
         self._cache: tuple | None = None  # (utterance, gamma, beta, alpha), valid while it is current
 
     @classmethod
@@ -97,7 +99,9 @@ class Policy(UtteranceStack):
         return match
 
     def _push(self, match: Match) -> Match:
-        if match.accepted and match.exemplar:
+        if match.accepted and match.exemplar and not self.takes_corrections:
+            match.accepted, match.reason = False, f"a {self.kind} run takes no corrections"
+        elif match.accepted and match.exemplar:
             self.stack.append(match)
         return match
 
@@ -185,9 +189,10 @@ class Policy(UtteranceStack):
         """
         if self.kind == "imitation":
             raise RunError("an imitation run has no control space")
+        state = self._checked_states(state, ndim=1)
         gamma, beta, alpha = self._language(utterance)
         with torch.inference_mode():
-            h = self.model.fuse(torch.as_tensor(np.asarray(state, np.float32)).unsqueeze(0), alpha, gamma, beta)
+            h = self.model.fuse(torch.from_numpy(state).unsqueeze(0), alpha, gamma, beta)
             return gram_schmidt(self.model.projection(h).reshape(1, -1, self._z_scale.size))[0].numpy()
 
     def act(self, state, z=None) -> np.ndarray:
@@ -200,11 +205,28 @@ class Policy(UtteranceStack):
         delta = self.bases(state) @ (np.clip(z, -1.0, 1.0) * self._z_scale)
         return np.concatenate([delta * self._scale, [0.0]]).astype(np.float64)
 
+    def _checked_states(self, states, ndim: int) -> np.ndarray:
+        """``states`` as float32, refused with the run's expectation when its size is wrong or a value
+        is NaN or infinite (a model would turn either into a silent nonsense action)."""
+        names = self.config["state_names"]
+        shape = "(state_dim,) state" if ndim == 1 else "(T, state_dim) history of recent states"
+        try:
+            states = np.asarray(states, dtype=np.float32)
+        except (TypeError, ValueError):
+            raise ValueError(f"the state must be numbers: a {shape}") from None
+        if states.ndim != ndim or states.shape[-1] != len(names) or states.size == 0:
+            raise ValueError(
+                f"this run expects a {shape} with state_dim {len(names)} ({names[0]} ... {names[-1]}); "
+                f"got shape {states.shape}"
+            )
+        bad = np.flatnonzero(~np.isfinite(states).all(axis=tuple(range(ndim - 1))))
+        if bad.size:
+            raise ValueError(f"the state has NaN or infinite values: {', '.join(names[i] for i in bad[:5])}")
+        return states
+
     def _imitate(self, history) -> np.ndarray:
-        history = np.asarray(history, dtype=np.float32)
+        history = self._checked_states(history, ndim=2)
         t = self.config["model"]["history"]
-        if history.ndim != 2 or len(history) == 0:
-            raise ValueError("imitation needs a (T, state_dim) history of recent states")
         history = np.concatenate([np.repeat(history[:1], max(0, t - len(history)), 0), history])[-t:]
         self._language()  # checks that an instruction is set
         with torch.inference_mode():

@@ -25,6 +25,7 @@ sentence-encoder pass) before taking it, and record mode opens its dataset and c
 
 from __future__ import annotations
 
+import re
 import threading
 import time
 from collections import deque
@@ -40,6 +41,8 @@ from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_OPEN_CMD
 from lilac.world.tasks import TASKS, get_task
 
 CONDITIONS = ("imitation", "lila", "lilac", "teleop", "kinesthetic")
+# A second run of a model kind is served as a condition of its own: "lilac-seed2" beside "lilac".
+CONDITION_NAME = re.compile(r"(?:imitation|lila|lilac)(?:-[A-Za-z0-9_.]+)*|teleop|kinesthetic")
 RELEASED = 0.05  # a stick this close to centre counts as let go (re-arms after a fault)
 
 
@@ -66,9 +69,12 @@ class SessionError(ValueError):
 
 class Session:
     def __init__(self, policies: dict, robot: Robot | None = None, config: SessionConfig | None = None, clock=None):
-        unknown = set(policies) - set(CONDITIONS)
+        unknown = [name for name in policies if not CONDITION_NAME.fullmatch(name)]
         if not policies or unknown:
-            raise SessionError(f"policies must be keyed by {CONDITIONS}, got {sorted(policies)}")
+            raise SessionError(
+                f"policies must be keyed by {', '.join(CONDITIONS)} (or a model kind and a label, 'lilac-seed2'), "
+                f"got {sorted(policies)}"
+            )
         self.policies, self.config = policies, config or SessionConfig()
         self.robot = robot or make_robot("desk")
         self.clock = clock or time.monotonic
@@ -157,9 +163,11 @@ class Session:
         """
         match = self.policy.index.match(text)
         with self.lock:
-            if match.accepted and match.act == "correction" and self.condition in ("lila", "imitation"):
+            if match.accepted and match.act == "correction" and not getattr(self.policy, "takes_corrections", True):
                 reply = match.as_dict()
-                reply.update(accepted=False, reason=f"{self.condition} takes no corrections; switch to lilac")
+                reply.update(
+                    accepted=False, reason=f"{self.condition} takes no corrections; switch to a lilac condition"
+                )
                 reply["suggestions"] = []
             elif match.accepted and match.act == "correction" and len(self.policy.stack) >= self.config.max_stack:
                 reply = match.as_dict()

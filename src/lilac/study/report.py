@@ -113,5 +113,6 @@ def markdown(result: dict) -> str:
             f"| {t['a']} | {t['b']} | {t['measure']} | {a_only} | {b_only} | {t['p']:.3g} | {t['p_holm']:.3g} |"
         )
     verdict = result["h1"]
-    lines += ["", f"H1 (LILAC > Imitation and LILA on grasp, transfer, complete): {verdict['holds']}"]
+    holds = {True: "holds", False: "does not hold", None: f"not tested ({verdict.get('reason')})"}[verdict["holds"]]
+    lines += ["", f"H1 (LILAC > Imitation and LILA on grasp, transfer, complete): {holds}"]
     return "\n".join(lines) + "\n"

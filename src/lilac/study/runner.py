@@ -49,6 +49,7 @@ def _policies(spec: WorkerSpec) -> dict:
 def policy_for(spec: WorkerSpec, condition: Condition):
     policy = _policies(spec)[condition.model]
     policy.retrieval = condition.retrieval
+    policy.takes_corrections = condition.corrections  # the no-gating ablation corrects the LILA model
     return policy
 
 

@@ -2,7 +2,7 @@
 
     results = run_study("out/data", "out/study", StudyConfig())
 
-Writes into ``out``: ``study_config.json`` (before anything runs), ``episodes.jsonl`` (one record
+Writes into ``out``: ``study_config.json`` (once the runs are ready, before any episode), ``episodes.jsonl`` (one record
 per episode), ``results.json`` and ``results.md``, ``success.png``, ``paths-open-drawer.png`` and
 ``videos/``. Missing models are trained first into ``out/runs`` (or taken from ``runs``); the
 demos ablation generates its own smaller or larger datasets into ``out/ablation-data``.
@@ -36,7 +36,7 @@ def _ensure_run(data_dir: Path, fingerprint: str, run: Path, train: TrainConfig,
             return run
     except RunError:
         pass
-    train_model(data_dir, run, train, progress=progress)
+    train_model(data_dir, run, train, progress=progress, overwrite=True)  # the study owns OUT/runs
     return run
 
 
@@ -72,7 +72,9 @@ def prepare_runs(
         if model in ("imitation", "lila", "lilac"):
             if runs is not None:
                 if not (runs / model / "config.json").exists():
-                    raise FileNotFoundError(f"{runs / model}: no {model} run (train one with `lilac train`)")
+                    others = " ".join(c for c in config.conditions if c != model)
+                    hint = f", or leave it out: --conditions {others}" if others and model in config.conditions else ""
+                    raise FileNotFoundError(f"{runs / model}: no {model} run (train one with `lilac train`{hint})")
                 found[model] = str((runs / model).resolve())
             else:
                 train = TrainConfig(model=model, epochs=config.train_epochs)
@@ -116,13 +118,13 @@ def run_study(
         raise FileNotFoundError(f"{data_dir}: no dataset (make one with `lilac data generate`)")
     if config.episodes < 1:
         raise ValueError("--episodes must be at least 1")
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(out / "study_config.json", json.dumps(asdict(config), indent=2).encode())
+    chosen = conditions(config)  # refuses unknown tasks, presets and ablations before anything is written
     data = load(data_dir)
     run_dirs, used = prepare_runs(data_dir, data, out, config, Path(runs) if runs else None, progress)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out / "study_config.json", json.dumps(asdict(config), indent=2).encode())
     spec = WorkerSpec(tuple(sorted(run_dirs.items())), config.preset, config.max_seconds)
     seeds = study_seeds(config, used)
-    chosen = conditions(config)
     jobs = [Job(c, task, i, seed) for c in chosen for task in config.tasks for i, seed in enumerate(seeds[task])]
     bar = tqdm(total=len(jobs), desc="study", unit="episode", disable=not progress)
     records = execute(spec, jobs, config.workers, ray_address, progress=bar.update)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Literal
@@ -17,7 +18,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from lilac.data.dataset import load
+from lilac.data.dataset import combine
 from lilac.models.config import ModelConfig
 from lilac.training import run as run_dir
 from lilac.training.samples import build_samples, normalise, normaliser, split_episodes
@@ -60,7 +61,40 @@ def _imitation_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
     return loss, nn.functional.cosine_similarity(pred, action, dim=-1, eps=1e-8)
 
 
-def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=None, progress: bool = True) -> dict:
+def train(
+    data_dir: str | Path | Sequence[str | Path],
+    out: str | Path,
+    config: TrainConfig,
+    encoder=None,
+    progress: bool = True,
+    overwrite: bool = False,
+) -> dict:
+    """Train on one dataset, or several of one robot together, into the run directory ``out``
+    (written whole or not at all; an existing run replaced only with ``overwrite``)."""
+    check_config(config)
+    with run_dir.staged(Path(out), overwrite) as staging:
+        return _train(data_dir, staging, config, encoder, progress)
+
+
+def check_config(config: TrainConfig) -> None:
+    """Refuse settings that cannot train, before any data is read."""
+    wrong = [
+        problem
+        for problem, bad in (
+            ("--epochs must be at least 1", config.epochs < 1),
+            ("--val-episodes must be at least 1 (model selection needs held-out episodes)", config.val_episodes < 1),
+            ("--batch-size must be at least 1", config.batch_size < 1),
+            ("--lr must be a positive number", not config.lr > 0),
+            ("--weight-decay must be a number at least 0", not config.weight_decay >= 0),
+            ("--latent-dim must be at least 1", config.latent_dim < 1),
+        )
+        if bad
+    ]
+    if wrong:
+        raise ValueError("; ".join(wrong))
+
+
+def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) -> dict:
     from tqdm import tqdm
 
     from lilac.language.retrieval import exemplars_from_dataset
@@ -68,9 +102,10 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
     start = time.perf_counter()
-    data = load(data_dir)
+    roots = [Path(data_dir)] if isinstance(data_dir, str | Path) else [Path(d) for d in data_dir]
+    data = combine(roots)
     if not data.episodes:
-        raise ValueError(f"{data_dir}: the dataset has no episodes")
+        raise ValueError(f"{', '.join(map(str, roots))}: no episodes to train on")
     if encoder is None:
         from lilac.language.encoder import CachedEncoder, SentenceEncoder
 
@@ -121,8 +156,6 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
     train_idx = torch.from_numpy(np.flatnonzero(is_train))
     val_idx = torch.from_numpy(np.flatnonzero(~is_train))
     generator = torch.Generator().manual_seed(config.seed)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     metrics_path = out / "metrics.jsonl"
     metrics_path.write_text("")
     best = {"val_loss": float("inf"), "epoch": -1, "state": None}
@@ -170,7 +203,10 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
         "train_samples": int(len(train_idx)),
         "val_samples": int(len(val_idx)),
         "val_episodes": sorted(val_eps),
-        "dataset": {"path": str(Path(data_dir).resolve()), "fingerprint": data.fingerprint()},
+        "dataset": {
+            "path": str(roots[0].resolve()) if len(roots) == 1 else [str(r.resolve()) for r in roots],
+            "fingerprint": data.fingerprint(),
+        },
     }
     run_dir.save(
         out,

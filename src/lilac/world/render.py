@@ -23,6 +23,9 @@ class DeskRenderer:
     backend) when ``frame`` is always given the ``MjData`` to draw."""
 
     def __init__(self, sim: DeskSim, width: int = 320, height: int = 240, camera: str = "overview"):
+        cameras = [sim.model.camera(i).name for i in range(sim.model.ncam)]
+        if camera not in cameras:
+            raise ValueError(f"no camera {camera!r} in the scene; its cameras: {', '.join(cameras)}")
         self.sim, self.camera = sim, camera
         try:
             self._renderer = mujoco.Renderer(sim.model, height=height, width=width)
