@@ -36,6 +36,7 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("language", "label"): (language_commands.LabelArgs, language_commands.run_label),
     ("language", "match"): (language_commands.MatchArgs, language_commands.run_match),
     ("language", "eval"): (language_commands.EvalArgs, language_commands.run_eval),
+    ("language", "transcribe"): (language_commands.TranscribeArgs, language_commands.run_transcribe),
     ("robot", "check"): (robot_commands.CheckArgs, robot_commands.check),
     ("robot", "register"): (robot_commands.RegisterArgs, robot_commands.register),
 }

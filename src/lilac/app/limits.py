@@ -24,6 +24,7 @@ MESSAGE_RATES = {
     "pop": (10.0, 20),
     "reset": (2.0, 6),
     "record": (1.0, 4),
+    "speech": (2.0, 8),  # push-to-talk clips; a page sends one per key press (extra ones get "busy")
 }
 
 

@@ -1,10 +1,11 @@
 """Every message a page may send, validated before anything acts on it.
 
 A message is one JSON object of at most ``MAX_BYTES`` with a ``type`` and that type's fields, of
-the right JSON types and ranges (``pong`` answers the server's ``ping``, echoing its id). Anything
-else raises ``MessageError``; the server then closes that one connection. An over-long
-*utterance* is not malformed: it reaches the language layer, which refuses it with a one-line
-reason, as the page deserves.
+the right JSON types and ranges (``pong`` answers the server's ``ping``, echoing its id), or one
+binary message of at most ``MAX_AUDIO_BYTES``: a push-to-talk clip (``speech``). Anything else
+raises ``MessageError``; the server then closes that one connection. An over-long *utterance* is
+not malformed: it reaches the language layer, which refuses it with a one-line reason, as the
+page deserves; so does a clip that is too long, silent or not audio (``lilac.language.speech``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON esc
 SEED_LIMIT = 2**32
 PING_LIMIT = 2**31  # ping ids the server draws
 STICK_SIZES = (2, 6)  # a 2-axis stick; 6 axes in teleop (x, y, z, roll, pitch, yaw)
+MAX_AUDIO_BYTES = 512 * 1024  # a 16 s WAV at 16 kHz; the page's Opus clips take about 4 KB a second
 
 
 class MessageError(ValueError):
@@ -45,8 +47,10 @@ def _fields(message: dict, allowed: set[str]) -> None:
 
 def parse(raw: str | bytes) -> dict:
     """The validated message, with defaults filled in."""
-    if isinstance(raw, bytes):
-        raise MessageError("binary messages are not accepted")
+    if isinstance(raw, bytes | bytearray):
+        if len(raw) > MAX_AUDIO_BYTES:
+            raise MessageError(f"a speech clip over {MAX_AUDIO_BYTES} bytes")
+        return {"type": "speech", "audio": bytes(raw)}
     try:
         size = len(raw.encode("utf-8"))
     except UnicodeEncodeError:

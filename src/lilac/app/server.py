@@ -14,10 +14,13 @@ Safe to put a robot behind (see docs/app.md for the numbers):
 - sends are bounded and pages are pinged: a page that stops reading is dropped and loses control
   (``clients``);
 - requests that take time (an utterance's encoder pass, a reset, record mode) run in threads,
-  and the session does their slow parts outside the lock the control tick needs.
+  and the session does their slow parts outside the lock the control tick needs;
+- push-to-talk clips (binary messages) are heard in the app's one speech thread, at most one
+  waiting per page, and their words go through ``Session.say`` like typed ones (``speech``).
 
 Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick), ``reply``,
-``error`` and ``ping``; binary messages are JPEG frames of the live view.
+``error`` and ``ping``; binary messages are JPEG frames of the live view. Page -> server: JSON
+text messages (``messages``), and binary messages, each one push-to-talk clip.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from lilac.app.clients import COMMANDS_WAITING, Client, Hub
 from lilac.app.frames import FrameStreamer
 from lilac.app.limits import LoopMonitor
 from lilac.app.messages import MessageError, parse
+from lilac.app.speech import Listener
 from lilac.robot.base import RobotError
 from lilac.runtime.loop import ControlLoop
 from lilac.runtime.session import Session, SessionError
@@ -77,7 +81,8 @@ class AppConfig:
     """Replies that may wait for one page; one more drops it."""
 
 
-def create_app(session: Session, record_dir: Path, config: AppConfig | None = None) -> FastAPI:
+def create_app(session: Session, record_dir: Path, config: AppConfig | None = None, transcriber=None) -> FastAPI:
+    """The app; ``transcriber`` (a ``lilac.language.speech.Transcriber``) turns push-to-talk on."""
     config = config or AppConfig()
     token = config.token or new_token()
     record_dir = Path(record_dir)
@@ -85,6 +90,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
     monitor = LoopMonitor()
     loop = ControlLoop(session.tick, config.hz, on_error=lambda exc: session.messages.append(f"tick failed: {exc}"))
     streamer = FrameStreamer(session, config.width, config.height)
+    listener = Listener(session, transcriber)
     ticked = asyncio.Event()  # set (from the control thread) after every tick
 
     def public(text: str) -> str:
@@ -125,12 +131,14 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
                 task.cancel()
             loop.stop()
             streamer.stop()
+            listener.close()
             session.close()
 
     app = FastAPI(title="lilac", lifespan=lifespan, docs_url=None, redoc_url=None, openapi_url=None)
     app.add_middleware(AccessGuard, token=token, hosts=allowed_hosts(config.host))
     app.state.session, app.state.loop, app.state.streamer, app.state.hub = session, loop, streamer, hub
     app.state.config, app.state.token, app.state.monitor, app.state.record_dir = config, token, monitor, record_dir
+    app.state.listener = listener
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     @app.get("/")
@@ -186,6 +194,8 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
                 client.post(watching)
             elif kind == "input":
                 session.set_input(message["z"], message["seq"], arrived)
+            elif kind == "speech":
+                listener.offer(client, message["audio"])
             elif client.commands.full():
                 client.drop(POLICY_VIOLATION, f"over {COMMANDS_WAITING} requests waiting")
                 return
@@ -214,8 +224,10 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
             return
         client = Client(ws, config, hub.leave)
         role = hub.join(client)
-        client.post({"type": "hello", "role": role, "tasks": list(TASKS), "conditions": list(session.policies)})
-        jobs = [asyncio.create_task(job) for job in (read(client), client.pump(hub, streamer), work(client))]
+        hello = {"type": "hello", "role": role, "tasks": list(TASKS), "conditions": list(session.policies)}
+        client.post({**hello, "speech": listener.available})
+        listen = listener.serve(client, lambda: client is hub.controller)
+        jobs = [asyncio.create_task(job) for job in (read(client), client.pump(hub, streamer), work(client), listen)]
         for job in jobs:
             job.add_done_callback(lambda done: _ended(done, client, session))
         try:

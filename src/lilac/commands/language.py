@@ -1,4 +1,4 @@
-"""``lilac language label | match | eval``: gate, retrieve and measure utterances."""
+"""``lilac language label | match | eval | transcribe``: gate, retrieve, hear and measure utterances."""
 
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ class MatchArgs:
 @dataclass
 class EvalArgs:
     """Retrieval, alpha, dialogue acts and false accepts (chatter, out-of-scene) on the tune and test
-    splits, with the threshold sweep."""
+    splits, with the threshold sweep; with --speech, the splits spoken instead of typed."""
 
     data: Path = Path("out/data")
     """Dataset whose utterances are the exemplars."""
@@ -55,6 +55,37 @@ class EvalArgs:
     """Refuse below this score (default: the calibrated one)."""
     json: bool = False
     """Print one JSON object instead of text."""
+    speech: bool = False
+    """Speak the split(s) with espeak-ng and report word error rate, how often the speech is
+    understood as the typed words, and latency (needs lilac[speech] and espeak-ng)."""
+    speech_dir: Path = Path("out/speech")
+    """Where the spoken sets are written (one folder per split; reused when unchanged)."""
+    recordings: Path | None = None
+    """Also evaluate a folder of a person's recordings (each audio file with a .txt of its words)."""
+    renditions: int = 1
+    """Times each utterance is spoken (each time in another voice, speed and noise)."""
+    seed: int = 0
+    """Seed of the renditions."""
+    limit: int | None = None
+    """Evaluate only this many clips per split, evenly spread over it (a quick look)."""
+    asr_model: Path | None = None
+    """A CTranslate2 Whisper folder (default: $LILAC_ASR_MODEL, else the bundled Whisper tiny.en)."""
+
+
+@dataclass
+class TranscribeArgs:
+    """What audio files say, heard as the app hears a push-to-talk clip (and what it is understood as)."""
+
+    files: Annotated[list[Path], tyro.conf.Positional]
+    """Audio files (WAV, WebM, Ogg, MP3, ...: anything FFmpeg decodes)."""
+    data: Path | None = None
+    """Dataset whose utterances are the exemplars (default: the built-in training phrasings)."""
+    asr_model: Path | None = None
+    """A CTranslate2 Whisper folder (default: $LILAC_ASR_MODEL, else the bundled Whisper tiny.en)."""
+    max_seconds: float = 8.0
+    """Longer clips are refused as too long."""
+    json: bool = False
+    """Print one JSON object."""
 
 
 def _encoder():
@@ -156,12 +187,76 @@ def run_match(args: MatchArgs) -> int:
     return 0
 
 
+def _builtin_index(encoder):
+    """Every built-in training phrasing as an exemplar, grounded in the desk's objects."""
+    from lilac.data.utterances import training_utterances, true_alpha
+    from lilac.language.retrieval import Exemplar, ExemplarIndex, meaning_of
+    from lilac.world.vocabulary import desk_objects
+
+    exemplars = [Exemplar(t, k, true_alpha(k), meaning_of(t, k)) for t, k in training_utterances()]
+    return ExemplarIndex.build(exemplars, encoder, objects=desk_objects())
+
+
+def run_transcribe(args: TranscribeArgs) -> int:
+    from lilac.language.speech.audio import SpeechError
+    from lilac.language.speech.hearing import choose, prompt_for
+    from lilac.language.speech.transcriber import SpeechConfig, Transcriber
+
+    missing = [f for f in args.files if not f.is_file()]
+    if missing:
+        raise FileNotFoundError(f"{missing[0]}: no such file")
+    transcriber = Transcriber(SpeechConfig(model=args.asr_model, max_seconds=args.max_seconds))
+    if args.data is not None:
+        _require(args.data)
+    encoder = _encoder()
+    index = _index(args.data, encoder) if args.data is not None else _builtin_index(encoder)
+    prompt = prompt_for(index)
+    rows = []
+    for path in args.files:
+        try:
+            heard = transcriber.transcribe(path, prompt)
+        except SpeechError as exc:
+            rows.append({"file": str(path), "text": "", "reason": str(exc), "understood": None})
+            continue
+        words = choose(heard, index)
+        match = index.match(words) if words else None
+        rows.append(
+            {
+                "file": str(path),
+                "text": words,
+                "reason": heard.reason,
+                "hypotheses": heard.hypotheses,
+                "seconds": heard.seconds,
+                "milliseconds": heard.milliseconds,
+                "understood": {k: getattr(match, k) for k in ("act", "exemplar", "accepted", "reason")}
+                if match
+                else None,
+            }
+        )
+    if args.json:
+        print(json.dumps({"model": transcriber.name, "transcripts": rows}))
+    else:
+        for row in rows:
+            said = f"{row['text']!r}" if row["text"] else f"({row['reason']})"
+            u = row["understood"]
+            meaning = ""
+            if u:
+                meaning = (
+                    f"  -> {u['act']} {u['exemplar']!r}" if u["accepted"] and u["exemplar"] else f"  -> {u['act']}"
+                )
+                meaning = meaning if u["accepted"] else f"  -> refused: {u['reason']}"
+            print(f"{row['file']}: {said}{meaning}")
+    return 0
+
+
 def run_eval(args: EvalArgs) -> int:
     from lilac.language.evaluate import evaluate
     from lilac.language.gating import OfflineLabeler
     from lilac.world.vocabulary import desk_objects
 
     _require(args.data)
+    if args.speech:
+        return _run_speech_eval(args)
     encoder = _encoder()
     index = _index(args.data, encoder, args.threshold)
     labeler = OfflineLabeler(encoder, desk_objects())
@@ -213,5 +308,65 @@ def _eval_text(report: dict, splits: tuple[str, ...]) -> str:
         lines += [f"  act {m['text']!r}: expected {m['expected']}, got {m['got']}" for m in r["act_misses"]]
         lines += [f"  out-of-scene accepted {m['text']!r} as {m['as']!r}" for m in r["out_of_scene_accepted"]]
         lines += [f"  chatter accepted {t!r}" for t in r["false_accepts"]]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _run_speech_eval(args: EvalArgs) -> int:
+    import numpy as np
+
+    from lilac.language.speech import testset
+    from lilac.language.speech.evaluate import evaluate_speech
+    from lilac.language.speech.synth import espeak
+    from lilac.language.speech.transcriber import SpeechConfig, Transcriber
+
+    espeak()  # before anything loads: a missing synthesiser fails at once
+    if args.limit is not None and args.limit < 1:
+        raise ValueError(f"--limit must be at least 1, got {args.limit}")
+    recorded = testset.recordings(args.recordings) if args.recordings else []
+    transcriber = Transcriber(SpeechConfig(model=args.asr_model))
+    index = _index(args.data, _encoder(), args.threshold)
+    report = {"exemplars": len(index.exemplars), "threshold": index.threshold, "synthetic_voices_are_not_people": True}
+    for split in ("tune", "test") if args.split == "both" else (args.split,):
+        folder = args.speech_dir / split
+        items = testset.build(folder, split, args.seed, args.renditions, spoken_as=index.speller.correct)
+        if args.limit is not None and args.limit < len(items):
+            items = [items[int(i)] for i in np.linspace(0, len(items) - 1, args.limit).round()]
+        report[split] = {
+            "folder": str(folder),
+            **evaluate_speech(index, transcriber, [(i, folder / i.file) for i in items]),
+        }
+    if recorded:
+        report["recorded"] = evaluate_speech(index, transcriber, [(i, args.recordings / i.file) for i in recorded])
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(_speech_text(report))
+    return 0
+
+
+def _speech_text(report: dict) -> str:
+    lines = [
+        f"{report['exemplars']} exemplars, threshold {report['threshold']:.2f}; speech by espeak-ng "
+        "(synthetic voices are not people)",
+        "",
+    ]
+    for name in ("tune", "test", "recorded"):
+        if name not in report:
+            continue
+        r = report[name]
+        lines.append(f"{name}: {r['all']['clips']} clips, model {r['model']}")
+        rows = [("all", r["all"]), ("commands", r["commands"])] + [(f"  {k}", v) for k, v in r["by_group"].items()]
+        for key in ("by_voice", "by_speed", "by_noise"):
+            rows += [(f"  {key[3:]} {k}", v) for k, v in r.get(key, {}).items()]
+        lines.append(f"{'':28}{'clips':>6}{'same exemplar':>15}{'same meaning':>14}{'WER':>8}")
+        for label, v in rows:
+            lines.append(
+                f"{label:28}{v['clips']:6d}{100 * v['same_exemplar']:14.1f}%{100 * v['same_meaning']:13.1f}%"
+                f"{100 * v['word_error_rate']:7.1f}%"
+            )
+        lines.append(f"clip to understood: median {r['latency_ms_median']:.0f} ms, p90 {r['latency_ms_p90']:.0f} ms")
+        lines.append("understood otherwise than typed:")
+        lines += [f"  {m['spoken']!r} heard {m['heard']!r}: {m['typed_as']} / {m['heard_as']}" for m in r["misses"]]
         lines.append("")
     return "\n".join(lines)

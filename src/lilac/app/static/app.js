@@ -22,6 +22,21 @@ const shown = { task: null, condition: null }; // what the server last said, so 
 
 const TOKEN = new URLSearchParams(location.search).get("token") || "";
 
+// Hooks for the page's other modules (js/speech.js): server messages by type, binary sends, the role.
+const listeners = new Map();
+window.lilacPage = {
+  on(type, handler) {
+    if (!listeners.has(type)) listeners.set(type, []);
+    listeners.get(type).push(handler);
+  },
+  sendBytes(data) {
+    if (!ws || ws.readyState !== WebSocket.OPEN) return false;
+    ws.send(data);
+    return true;
+  },
+  get controller() { return role === "controller"; },
+};
+
 function connect() {
   const scheme = location.protocol === "https:" ? "wss" : "ws";
   ws = new WebSocket(`${scheme}://${location.host}/ws?token=${encodeURIComponent(TOKEN)}`);
@@ -40,6 +55,7 @@ function connect() {
     else if (message.type === "state") showState(message);
     else if (message.type === "reply") showReply(message);
     else if (message.type === "error") showError(message.message);
+    for (const handler of listeners.get(message.type) || []) handler(message);
   };
 }
 
