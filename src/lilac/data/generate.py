@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import json
 import multiprocessing
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -36,6 +37,7 @@ from lilac.world.controller import GRIPPER_CLOSED
 from lilac.world.rotations import rotvec_between
 from lilac.world.tasks import TASKS
 
+FORK_UNSAFE_MODULES = ("ctranslate2", "onnxruntime")  # speech: a forked child of a process using them crashed
 PAUSE_TRANSLATION = 1e-4  # m per tick: below this and...
 PAUSE_ROTATION = 1e-3  # ...rad per tick, with no gripper event, a frame is a pause and is dropped
 
@@ -254,9 +256,11 @@ def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
     if workers == 1:
         collect(map(run_demo_job, jobs))
     else:
-        # A forked worker inherits any OpenGL context of its parent (a program that rendered before)
-        # and then hangs creating its own: workers that render start from a fresh interpreter.
-        context = multiprocessing.get_context("spawn") if config.cameras else None
+        # A forked worker inherits its parent's native state: an OpenGL context (a program that
+        # rendered before) makes it hang creating its own, the speech models' thread pools make it
+        # crash. Such workers start from a fresh interpreter (slower: ~10 s more for a tiny set).
+        fork_unsafe = config.cameras or any(name in sys.modules for name in FORK_UNSAFE_MODULES)
+        context = multiprocessing.get_context("spawn") if fork_unsafe else None
         with ProcessPoolExecutor(workers, mp_context=context) as pool:
             collect(pool.map(run_demo_job, jobs))
     with Recorder.open(out, state_names(), cameras=config.camera_spec) as rec:
