@@ -17,3 +17,12 @@ def training_index(encoder):
 
     exemplars = [Exemplar(t, k, true_alpha(k), meaning_of(t, k)) for t, k in training_utterances()]
     return ExemplarIndex.build(exemplars, encoder)
+
+
+@pytest.fixture(scope="module")
+def transcriber():
+    """The bundled Whisper tiny.en (loads in under a second); skips where lilac[speech] is missing."""
+    pytest.importorskip("faster_whisper")
+    from lilac.language.speech.transcriber import Transcriber
+
+    return Transcriber()

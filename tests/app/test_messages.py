@@ -1,6 +1,6 @@
 import pytest
 
-from lilac.app.messages import MAX_BYTES, MessageError, parse
+from lilac.app.messages import MAX_AUDIO_BYTES, MAX_BYTES, MessageError, parse
 
 
 def test_valid_messages_are_normalised():
@@ -9,6 +9,7 @@ def test_valid_messages_are_normalised():
     assert parse('{"type": "record", "on": true}')["on"] is True
     assert parse('{"type": "say", "text": "' + "x" * 10_000 + '"}')["text"] == "x" * 10_000
     assert len(parse('{"type": "say", "text": "' + "\\u00e9" * 10_000 + '"}')["text"]) == 10_000
+    assert parse(b"RIFF....WAVE") == {"type": "speech", "audio": b"RIFF....WAVE"}  # heard (or refused) later
 
 
 @pytest.mark.parametrize(
@@ -19,7 +20,7 @@ def test_valid_messages_are_normalised():
         ('{"type": "reset", "seed": 4294967296}', "seed"),
         ('{"type": "pop", "please": 1}', "unexpected field"),
         ("x" * (MAX_BYTES + 1), "over"),
-        (b"{}", "binary"),
+        (bytes(MAX_AUDIO_BYTES + 1), "speech clip over"),
         ('{"type": "input", "z": [' + "9" * 400 + ", 0]}", "finite"),
         ('{"type": "input", "z": [' + "9" * 5000 + ", 0]}", "not JSON"),
         ('{"type": "say", "text": "\\ud800"}', "not valid Unicode"),

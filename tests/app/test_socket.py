@@ -34,7 +34,7 @@ BAD_MESSAGES = [
     '{"type": "input", "z": [' + "9" * 400 + ", 0]}",
     '{"type": "' + "\u4e2d" * 60 + '"}',  # a refusal reason longer than a close frame allows, unless trimmed
     '{"type": "say", "text": "\\ud800"}',
-    b"\x00\x01binary",
+    bytes(600 * 1024),  # binary messages are speech clips: at most 512 KB
 ]
 
 

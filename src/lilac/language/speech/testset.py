@@ -63,23 +63,33 @@ def utterances(split: str) -> list[tuple[str, str, str | None]]:
     return out
 
 
-def build(
-    folder: Path, split: str = "test", seed: int = 0, renditions: int = 1, spoken_as: Callable[[str], str] = str
+def plan(
+    split: str = "test", seed: int = 0, renditions: int = 1, spoken_as: Callable[[str], str] = str
 ) -> list[SpokenUtterance]:
-    """The split spoken into ``folder`` (reused when it already holds this set)."""
+    """Every utterance of the split, ``renditions`` times, each with a rendition drawn from ``seed``."""
     if renditions < 1:
         raise ValueError(f"renditions must be at least 1, got {renditions}")
-    folder = Path(folder)
     rng = np.random.default_rng([seed, SPLITS.index(split) if split in SPLITS else 0])
     planned = []
     for i, (text, group, context) in enumerate(utterances(split)):
         for k in range(renditions):
-            name = f"{i:04d}-{k}.wav"
-            planned.append(SpokenUtterance(text, spoken_as(text), group, name, context, draw(rng)))
+            planned.append(SpokenUtterance(text, spoken_as(text), group, f"{i:04d}-{k}.wav", context, draw(rng)))
+    return planned
+
+
+def build(
+    folder: Path, split: str = "test", seed: int = 0, renditions: int = 1, spoken_as: Callable[[str], str] = str
+) -> list[SpokenUtterance]:
+    """The split spoken into ``folder`` (reused when it already holds this set)."""
+    config = {"split": split, "seed": seed, "renditions": renditions}
+    return write(Path(folder), plan(split, seed, renditions, spoken_as), config)
+
+
+def write(folder: Path, planned: list[SpokenUtterance], config: dict) -> list[SpokenUtterance]:
+    """Speak ``planned`` into ``folder``, with its manifest and config; a folder that already holds
+    exactly this (the same utterances, renditions, voices and espeak-ng) is left as it is."""
     config = {
-        "split": split,
-        "seed": seed,
-        "renditions": renditions,
+        **config,
         "voices": list(VOICES),
         "speeds": list(SPEEDS),
         "noise_snr_db": list(NOISE_SNR_DB),
