@@ -39,7 +39,9 @@ class Listener:
         """From a page's reader (on the event loop): queue the clip, or answer at once why not."""
         queue = self.queues.get(client)
         if not self.available or queue is None:
-            client.post(nothing("speech is off on this server (lilac serve --speech, with lilac[speech])"))
+            client.post(
+                nothing("speech is off on this server (it needs lilac[speech]; or it was served with --no-speech)")
+            )
         elif queue.full():
             client.post(nothing("busy: still hearing the last clip; say it again"))
         else:

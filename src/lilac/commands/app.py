@@ -38,6 +38,11 @@ class ServeArgs:
     """Offer the teleop condition: direct hand control for recording demonstrations and corrections."""
     kinesthetic: bool = False
     """Offer kinesthetic recording (a real Franka in guiding mode: the person moves the arm by hand)."""
+    speech: bool = True
+    """Push-to-talk: clips heard on this machine by faster-whisper (needs lilac[speech]; without it
+    the page says speech is off). --no-speech turns it off."""
+    asr_model: Path | None = None
+    """A CTranslate2 Whisper folder (default: $LILAC_ASR_MODEL, else the bundled Whisper tiny.en)."""
 
 
 @dataclass
@@ -97,13 +102,29 @@ def serve(args: ServeArgs) -> int:
 
             session.set_view_yaw(yaw_of_view(*CAMERAS["overview"][:2]))  # the live view's camera
         config = AppConfig(width=args.width, height=args.height, host=args.host, token=args.token)
-        app = create_app(session, args.record_dir, config)
+        app = create_app(session, args.record_dir, config, transcriber=make_transcriber(args))
         url = public_url(args.host, sock.getsockname()[1], app.state.token)
         print(f"lilac app: {url}  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
         uvicorn_server(app).run(sockets=[sock])
     finally:
         sock.close()
     return 0
+
+
+def make_transcriber(args: ServeArgs):
+    """The push-to-talk transcriber, or None (speech off) when it is turned off or not installed."""
+    if not args.speech:
+        return None
+    try:
+        import faster_whisper  # noqa: F401
+    except ImportError:
+        if args.asr_model is not None:
+            raise ValueError("--asr-model needs the speech extra: pip install 'lilac[speech]'") from None
+        print("speech is off: push-to-talk needs the speech extra (pip install 'lilac[speech]')", flush=True)
+        return None
+    from lilac.language.speech.transcriber import SpeechConfig, Transcriber
+
+    return Transcriber(SpeechConfig(model=args.asr_model))
 
 
 def make_serve_robot(args: ServeArgs):

@@ -23,11 +23,14 @@ const shown = { task: null, condition: null }; // what the server last said, so 
 const TOKEN = new URLSearchParams(location.search).get("token") || "";
 
 // Hooks for the page's other modules (js/speech.js): server messages by type, binary sends, the role.
+// A module may load after the hello arrived: it gets the last hello when it registers.
 const listeners = new Map();
+let lastHello = null;
 window.lilacPage = {
   on(type, handler) {
     if (!listeners.has(type)) listeners.set(type, []);
     listeners.get(type).push(handler);
+    if (type === "hello" && lastHello) handler(lastHello);
   },
   sendBytes(data) {
     if (!ws || ws.readyState !== WebSocket.OPEN) return false;
@@ -50,7 +53,7 @@ function connect() {
     if (event.data instanceof Blob) return showFrame(event.data);
     const message = JSON.parse(event.data);
     if (message.type === "ping") send({ type: "pong", id: message.id });
-    else if (message.type === "hello") hello(message);
+    else if (message.type === "hello") hello((lastHello = message));
     else if (message.type === "role") setRole(message.role);
     else if (message.type === "state") showState(message);
     else if (message.type === "reply") showReply(message);
