@@ -1,5 +1,7 @@
 """One study episode, and the held-out scenes of the protocol."""
 
+import shutil
+
 import pytest
 
 from lilac.data.heldout import paraphrases
@@ -37,6 +39,16 @@ def test_the_operator_only_speaks_when_the_condition_allows(lilac, robot):
     assert record.utterances == [] and record.corrections == 0 and record.correction_ticks == 0
 
 
+@pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng is not installed")
+def test_a_spoken_episode_hears_the_corrections_through_speech(lilac, robot, transcriber):
+    condition = Condition("lilac-spoken", "lilac", corrections=True, spoken=True)
+    record = run_episode(robot, lilac, condition, "open-drawer", 11, preset("sloppy"), 6.0, transcriber=transcriber)
+    said = [words for _, words in record.utterances if words != POP]
+    assert said and 0 <= record.misheard <= len(said)  # the operator said something; some of it maybe misheard
+    again = run_episode(robot, lilac, condition, "open-drawer", 11, preset("sloppy"), 6.0, transcriber=transcriber)
+    assert again.as_dict() == record.as_dict()  # the voices and noise come from the seed
+
+
 def test_instructions_are_held_out_first():
     phrasings = instruction_phrasings("water-plant", seed=3)
     assert {p.text for p in paraphrases("test", "instruction") if p.meaning == "water-plant"} == set(phrasings[:-1])
@@ -55,8 +67,17 @@ def test_study_scenes_avoid_every_training_scene():
 
 
 def test_conditions_and_their_errors():
-    names = [c.name for c in conditions(StudyConfig(ablations=("no-retrieval", "no-gating", "demos", "presets")))]
+    names = [
+        c.name for c in conditions(StudyConfig(ablations=("no-retrieval", "no-gating", "demos", "presets", "spoken")))
+    ]
     assert names[:3] == ["imitation", "lila", "lilac"]
-    assert {"lilac-no-retrieval", "lilac-no-gating", "lilac-5demos", "lilac-20demos", "lilac-sloppy"} <= set(names)
+    assert {
+        "lilac-no-retrieval",
+        "lilac-no-gating",
+        "lilac-5demos",
+        "lilac-20demos",
+        "lilac-sloppy",
+        "lilac-spoken",
+    } <= set(names)
     with pytest.raises(ValueError, match="unknown task"):
         conditions(StudyConfig(tasks=("make-coffee",)))

@@ -29,6 +29,7 @@ class Condition:
     corrections: bool = False
     retrieval: bool = True  # False: the model sees the raw embedding of the words said
     preset: str | None = None  # operator preset for this condition (None: the study's)
+    spoken: bool = False  # corrections reach the robot through espeak-ng and the ASR (lilac.study.spoken)
 
 
 @dataclass
@@ -43,6 +44,7 @@ class EpisodeRecord:
     utterances: list[tuple[int, str]] = field(default_factory=list)  # (tick, words); "<pop>" is the button
     corrections: int = 0
     misunderstood: int = 0
+    misheard: int = 0  # spoken conditions: utterances the ASR heard as other words than said
     correction_ticks: int = 0  # ticks spent with a correction on the stack
     safety_clips: int = 0  # ticks on which the safety envelope changed the action
     safety_by_kind: dict[str, int] = field(default_factory=dict)  # which limit, ticks each
@@ -78,12 +80,19 @@ def run_episode(
     operator: OperatorConfig,
     max_seconds: float,
     on_tick=None,
+    transcriber=None,
 ) -> EpisodeRecord:
+    """One episode; ``transcriber`` (a ``lilac.language.speech.Transcriber``) hears a spoken condition."""
     robot.reset(seed)
     sim = robot.sim  # what the simulated person sees
     policy.instruction, policy.stack = None, []
     words = instruct(policy, task, seed)
-    person = SimulatedOperator(task, seed, operator, speaks=condition.corrections)
+    channel = None
+    if condition.spoken:
+        from lilac.study.spoken import SpokenChannel
+
+        channel = SpokenChannel(transcriber, seed)
+    person = SimulatedOperator(task, seed, operator, speaks=condition.corrections, heard_as=channel)
     policy.view_yaw = operator.stance_degrees  # the policy reads directions in the operator's frame
     person.instruction = words
     track = robot.track(task)
@@ -120,4 +129,5 @@ def run_episode(
             break
     record.ee_path.append([round(float(v), 4) for v in robot.tcp_pose()[0]])
     record.corrections, record.misunderstood = person.spoken, person.misunderstood
+    record.misheard = channel.misheard if channel else 0
     return record

@@ -117,8 +117,10 @@ def fit(want: np.ndarray, bases: np.ndarray) -> float:
 
 
 class SimulatedOperator:
-    def __init__(self, task: str, seed: int, config: OperatorConfig, speaks: bool):
-        self.config, self.speaks = config, speaks
+    def __init__(self, task: str, seed: int, config: OperatorConfig, speaks: bool, heard_as=None):
+        """``heard_as(words, policy)``: the words the robot hears when the operator says ``words``
+        (None: typed, heard as said; ``lilac.study.spoken``: through speech)."""
+        self.config, self.speaks, self.heard_as = config, speaks, heard_as
         self.rng = np.random.default_rng(seed)
         # The operator's idea of the motion: the expert without its demonstration noise, content
         # with a grasp pose a person would accept.
@@ -242,6 +244,9 @@ class SimulatedOperator:
         self._cooldown = self.config.cooldown_ticks
         return [POP]
 
+    def _tell(self, policy, words: str):
+        return policy.say(self.heard_as(words, policy) if self.heard_as else words)
+
     def _say(self, policy, intent: Candidate) -> list[str]:
         """Say the correction (replacing any on the stack) and, if it was taken wrongly, follow up."""
         said = self._pop(policy) if policy.stack else []
@@ -249,7 +254,7 @@ class SimulatedOperator:
         self.spoken += 1
         attempt = self._attempts.get(intent.meaning, 0)
         words = intent.phrasings[attempt % len(intent.phrasings)]
-        match = policy.say(words)
+        match = self._tell(policy, words)
         said.append(words)
         heard = match.spoken_meaning or match.meaning  # in the operator's own frame
         if match.accepted and heard == intent.meaning:
@@ -258,13 +263,13 @@ class SimulatedOperator:
         self.misunderstood += 1
         self._attempts[intent.meaning] = attempt + 1  # next time, other words
         if match.accepted and match.act == "instruction" and self.instruction:
-            policy.say(self.instruction)  # taken for another task: say the task again
+            self._tell(policy, self.instruction)  # taken for another task: say the task again
             return said + [self.instruction]
         if not match.accepted or match.act != "correction" or self.spoken >= self.config.max_corrections:
             return said
         self.spoken += 1
-        if intent.opposite is not None and heard == intent.opposite and policy.say(REVERSE).accepted:
+        if intent.opposite is not None and heard == intent.opposite and self._tell(policy, REVERSE).accepted:
             self._intent = intent
             return said + [REVERSE]
-        policy.say(UNDO)
+        self._tell(policy, UNDO)
         return said + [UNDO]

@@ -16,9 +16,9 @@ from lilac.study.operator import PRESETS
 from lilac.world.tasks import TASKS
 
 MAIN_CONDITIONS = ("imitation", "lila", "lilac")
-ABLATIONS = ("no-retrieval", "no-gating", "demos", "presets")
+ABLATIONS = ("no-retrieval", "no-gating", "demos", "presets", "spoken")
 STUDY_STREAM = 0x57D1  # mixed into every study seed, so study scenes never follow the data's stream
-Ablation = Literal["no-retrieval", "no-gating", "demos", "presets"]
+Ablation = Literal["no-retrieval", "no-gating", "demos", "presets", "spoken"]
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,8 @@ class StudyConfig:
     """The paper's three conditions (or a subset)."""
     ablations: tuple[Ablation, ...] = ()
     """Extra LILAC variants: no-retrieval (raw embedding), no-gating (the ungated model, with corrections),
-    demos (retrained on demos_per_task demos per task), presets (the other operator presets)."""
+    demos (retrained on demos_per_task demos per task), presets (the other operator presets), spoken
+    (corrections spoken by espeak-ng and heard by the ASR, not typed; needs lilac[speech])."""
     demos_per_task: tuple[int, ...] = (5, 10, 20)
     """Demo counts of the demos ablation (each one a generated dataset and a LILAC run)."""
     preset: Literal["perfect", "default", "sloppy"] = "default"
@@ -68,6 +69,8 @@ def conditions(config: StudyConfig) -> list[Condition]:
             out.append(Condition("lilac-no-gating", "lila", corrections=True))
         elif ablation == "demos":
             out += [Condition(f"lilac-{k}demos", f"lilac-{k}demos", corrections=True) for k in config.demos_per_task]
+        elif ablation == "spoken":
+            out.append(Condition("lilac-spoken", "lilac", corrections=True, spoken=True))
         elif ablation == "presets":
             out += [
                 Condition(f"lilac-{name}", "lilac", corrections=True, preset=name)

@@ -22,6 +22,7 @@ def _summary(records: list[dict], max_seconds: float) -> dict:
     out["seconds_to_complete"] = round(float(np.median(done)), 2) if done else None
     out["corrections_per_episode"] = round(float(np.mean([r["corrections"] for r in records])), 3) if n else 0.0
     out["misunderstood_per_episode"] = round(float(np.mean([r["misunderstood"] for r in records])), 3) if n else 0.0
+    out["misheard_per_episode"] = round(float(np.mean([r.get("misheard", 0) for r in records])), 3) if n else 0.0
     ticks = sum(r["steps"] for r in records)
     out["correction_time_fraction"] = round(sum(r["correction_ticks"] for r in records) / max(ticks, 1), 4)
     out["safety_clips_per_episode"] = round(float(np.mean([r["safety_clips"] for r in records])), 2) if n else 0.0

@@ -7,6 +7,7 @@ A worker loads the desk, the encoder and the policies once and keeps them for ev
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 from collections.abc import Callable
@@ -52,6 +53,14 @@ def policy_for(spec: WorkerSpec, condition: Condition):
     return policy
 
 
+@functools.cache
+def _transcriber():
+    """The worker's one ASR model (spoken conditions), on one thread: every core runs a worker."""
+    from lilac.language.speech.transcriber import SpeechConfig, Transcriber
+
+    return Transcriber(SpeechConfig(threads=1))
+
+
 def run_job(spec: WorkerSpec, job: Job, on_tick=None) -> dict:
     from lilac.robot.desk import process_robot
 
@@ -65,6 +74,7 @@ def run_job(spec: WorkerSpec, job: Job, on_tick=None) -> dict:
         preset(condition.preset or spec.preset),
         spec.max_seconds,
         on_tick=on_tick,
+        transcriber=_transcriber() if condition.spoken else None,
     )
     return {"episode": job.episode, **record.as_dict()}
 
