@@ -1,11 +1,13 @@
 """The ``lilac`` console script, run as a user would run it."""
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import imageio.v2 as imageio
+import numpy as np
 import pytest
 
 LILAC = [sys.executable, "-m", "lilac.cli"]
@@ -103,3 +105,32 @@ def test_language_eval_reports_the_splits_as_text_and_json(tiny_dataset):
     proc = run("language", "eval", "--data", str(tiny_dataset), "--split", "tune", "--json")
     report = json.loads(proc.stdout)
     assert set(report) == {"exemplars", "threshold", "tune"} and len(report["tune"]["sweep"]) >= 5
+
+
+@pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng is not installed")
+def test_language_transcribe_and_eval_speech_on_generated_clips(tiny_dataset, tmp_path: Path):
+    pytest.importorskip("faster_whisper")
+    from lilac.language.speech.audio import RATE, wav_bytes
+    from lilac.language.speech.synth import speak
+
+    (tmp_path / "drawer.wav").write_bytes(wav_bytes(speak("open the drawer")))
+    (tmp_path / "quiet.wav").write_bytes(wav_bytes(np.zeros(RATE, np.float32)))
+    (tmp_path / "broken.wav").write_bytes(b"RIFF\x00\x00\x00\x00WAVEnot audio at all")
+    proc = run(
+        "language", "transcribe", *(str(tmp_path / f) for f in ("drawer.wav", "quiet.wav", "broken.wav")), "--json"
+    )
+    assert proc.returncode == 0, proc.stderr
+    drawer, quiet, broken = json.loads(proc.stdout)["transcripts"]
+    assert "drawer" in drawer["text"].lower() and drawer["understood"]["act"] == "instruction"
+    assert quiet["text"] == "" and "heard nothing" in quiet["reason"]
+    assert broken["text"] == "" and "does not decode" in broken["reason"]
+    proc = run("language", "transcribe", str(tmp_path / "missing.wav"))
+    assert proc.returncode == 2 and "missing.wav: no such file" in proc.stderr and proc.stderr.count("\n") == 1
+
+    speech_dir = tmp_path / "speech"
+    proc = run("language", "eval", "--data", str(tiny_dataset), "--speech", "--split", "test", "--limit", "3",
+               "--speech-dir", str(speech_dir), "--json")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)["test"]
+    assert report["all"]["clips"] == 3 and 0 <= report["all"]["word_error_rate"] and report["latency_ms_p90"] > 0
+    assert len(list(speech_dir.glob("test/*.wav"))) == 3  # only the clips evaluated were spoken

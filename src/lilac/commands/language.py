@@ -329,9 +329,12 @@ def _run_speech_eval(args: EvalArgs) -> int:
     report = {"exemplars": len(index.exemplars), "threshold": index.threshold, "synthetic_voices_are_not_people": True}
     for split in ("tune", "test") if args.split == "both" else (args.split,):
         folder = args.speech_dir / split
-        items = testset.build(folder, split, args.seed, args.renditions, spoken_as=index.speller.correct)
-        if args.limit is not None and args.limit < len(items):
+        items = testset.plan(split, args.seed, args.renditions, spoken_as=index.speller.correct)
+        config = {"split": split, "seed": args.seed, "renditions": args.renditions}
+        if args.limit is not None and args.limit < len(items):  # chosen before speaking: only these are spoken
             items = [items[int(i)] for i in np.linspace(0, len(items) - 1, args.limit).round()]
+            config["limit"] = args.limit
+        items = testset.write(folder, items, config)
         report[split] = {
             "folder": str(folder),
             **evaluate_speech(index, transcriber, [(i, folder / i.file) for i in items]),

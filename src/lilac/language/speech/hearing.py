@@ -12,7 +12,7 @@ from __future__ import annotations
 from lilac.language.retrieval import ExemplarIndex, Match
 from lilac.language.speech.transcriber import Heard, bias_prompt
 
-MARGIN = 0.2  # log-probability per token; chosen on the tune split (docs/language.md)
+MARGIN = 0.2  # log-prob per token; on 85 tune-split clips, 0.1-0.5 and the best alone were within 3 clips
 
 
 def prompt_for(index: ExemplarIndex) -> str:
