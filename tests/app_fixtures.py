@@ -1,11 +1,22 @@
 import asyncio
 import contextlib
 import json
+import shutil
 import threading
 import time
 
 import pytest
 import websockets
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 
 
 @contextlib.contextmanager
@@ -113,3 +124,14 @@ class Page:
         except TimeoutError:
             return False
         return True
+
+
+def wait_for(page, predicate, timeout: float = 10.0, what: str = "condition"):
+    """Poll ``predicate`` while Playwright keeps serving the page (its callbacks run only inside its calls)."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        value = predicate()
+        if value:
+            return value
+        page.wait_for_timeout(50)
+    raise AssertionError(f"timed out waiting for {what}")

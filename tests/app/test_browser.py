@@ -2,22 +2,13 @@
 
 import os
 import re
-import shutil
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
+from tests.app_fixtures import CHROMIUM, FLAGS, wait_for
+
 ARTIFACTS = Path(os.environ.get("LILAC_ARTIFACTS", "out/test-artifacts"))
 
 
@@ -25,17 +16,6 @@ def exemplar(session, kind: str, meaning: str | None = None) -> str:
     return next(
         e.text for e in session.policy.index.exemplars if e.kind == kind and (meaning is None or e.meaning == meaning)
     )
-
-
-def wait_for(page, predicate, timeout: float = 10.0, what: str = "condition"):
-    """Poll ``predicate`` while Playwright keeps serving the page (its callbacks run only inside its calls)."""
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        value = predicate()
-        if value:
-            return value
-        page.wait_for_timeout(50)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
