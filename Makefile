@@ -57,6 +57,7 @@ bench: setup
 	$(PY) benchmarks/train_bench.py --data $(OUT)/data
 	$(PY) benchmarks/policy_bench.py --run $(OUT)/runs/lilac
 	$(PY) benchmarks/app_bench.py --runs $(OUT)/runs
+	$(PY) benchmarks/speech_bench.py --runs $(OUT)/runs --out $(OUT)/speech-bench
 	$(PY) benchmarks/study_bench.py --data $(OUT)/data --runs $(OUT)/runs
 	$(PY) benchmarks/robot_bench.py
 
