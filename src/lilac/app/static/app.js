@@ -22,6 +22,24 @@ const shown = { task: null, condition: null }; // what the server last said, so 
 
 const TOKEN = new URLSearchParams(location.search).get("token") || "";
 
+// Hooks for the page's other modules (js/speech.js): server messages by type, binary sends, the role.
+// A module may load after the hello arrived: it gets the last hello when it registers.
+const listeners = new Map();
+let lastHello = null;
+window.lilacPage = {
+  on(type, handler) {
+    if (!listeners.has(type)) listeners.set(type, []);
+    listeners.get(type).push(handler);
+    if (type === "hello" && lastHello) handler(lastHello);
+  },
+  sendBytes(data) {
+    if (!ws || ws.readyState !== WebSocket.OPEN) return false;
+    ws.send(data);
+    return true;
+  },
+  get controller() { return role === "controller"; },
+};
+
 function connect() {
   const scheme = location.protocol === "https:" ? "wss" : "ws";
   ws = new WebSocket(`${scheme}://${location.host}/ws?token=${encodeURIComponent(TOKEN)}`);
@@ -35,11 +53,12 @@ function connect() {
     if (event.data instanceof Blob) return showFrame(event.data);
     const message = JSON.parse(event.data);
     if (message.type === "ping") send({ type: "pong", id: message.id });
-    else if (message.type === "hello") hello(message);
+    else if (message.type === "hello") hello((lastHello = message));
     else if (message.type === "role") setRole(message.role);
     else if (message.type === "state") showState(message);
     else if (message.type === "reply") showReply(message);
     else if (message.type === "error") showError(message.message);
+    for (const handler of listeners.get(message.type) || []) handler(message);
   };
 }
 
