@@ -6,6 +6,10 @@ Every condition runs on the same scenes, so comparisons are paired by (task, sce
 - time to completion is censored at the time limit (an episode that never completes counts as
   the limit): the Wilcoxon signed-rank test on the paired times.
 p-values are reported raw and Holm-adjusted over the whole family of tests the study ran.
+
+For more than two conditions at once (the human study's omnibus tests), blocks of matched
+outcomes, one per condition: Cochran's Q for binary outcomes, Friedman's test for ordinal ones
+(Likert answers).
 """
 
 from __future__ import annotations
@@ -48,8 +52,45 @@ def wilcoxon(a: list[float], b: list[float]) -> dict:
     return {"test": "wilcoxon", "n": len(diffs), "median_difference": float(np.median(diffs)), "p": p}
 
 
+def cochran_q(blocks: list[list[bool]]) -> dict:
+    """Cochran's Q test: do k >= 2 conditions differ in success, over blocks of matched binary outcomes?
+
+    ``blocks``: one row per block (a participant's trial on one scene), one column per condition.
+    Blocks where every condition agrees carry no information and drop out of the statistic.
+    """
+    if not blocks:
+        return {"test": "cochran-q", "n": 0, "q": 0.0, "df": None, "p": 1.0}
+    table = np.asarray(blocks, dtype=float)
+    n, k = table.shape
+    if k < 2:
+        raise ValueError("Cochran's Q needs at least two conditions")
+    columns, rows = table.sum(axis=0), table.sum(axis=1)
+    denominator = k * rows.sum() - float(np.sum(rows**2))
+    if denominator == 0:  # no block where the conditions disagree
+        return {"test": "cochran-q", "n": n, "q": 0.0, "df": k - 1, "p": 1.0}
+    q = (k - 1) * (k * float(np.sum(columns**2)) - rows.sum() ** 2) / denominator
+    return {"test": "cochran-q", "n": n, "q": float(q), "df": k - 1, "p": float(stats.chi2.sf(q, k - 1))}
+
+
+def friedman(blocks: list[list[float]]) -> dict:
+    """Friedman's test: do k >= 3 conditions differ, over blocks of matched ordinal values (ties ranked mid)?"""
+    if not blocks:
+        return {"test": "friedman", "n": 0, "chi2": 0.0, "df": None, "p": 1.0}
+    table = np.asarray(blocks, dtype=float)
+    n, k = table.shape
+    if k < 3:
+        raise ValueError("Friedman's test needs at least three conditions (use Wilcoxon for two)")
+    if n < 2 or np.all(table == table[:, :1]):  # nothing varies within any block
+        return {"test": "friedman", "n": n, "chi2": 0.0, "df": k - 1, "p": 1.0}
+    result = stats.friedmanchisquare(*table.T)
+    p = float(result.pvalue)
+    return {"test": "friedman", "n": n, "chi2": float(result.statistic), "df": k - 1, "p": 1.0 if math.isnan(p) else p}
+
+
 def holm(pvalues: list[float]) -> list[float]:
     """Holm-Bonferroni adjusted p-values, in the order given."""
+    if not pvalues:
+        return []
     order = np.argsort(pvalues)
     adjusted = np.empty(len(pvalues))
     running = 0.0
