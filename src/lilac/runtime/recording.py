@@ -52,9 +52,10 @@ class Finished:
 
 
 class Recording:
-    def __init__(self, recorder, sim=None):
-        """``sim``: the simulated scene whose cameras a recorder with camera streams films."""
-        self.recorder = recorder
+    def __init__(self, recorder, sim=None, origin: dict | None = None):
+        """``sim``: the simulated scene whose cameras a recorder with camera streams films;
+        ``origin``: JSON added to each episode's origin."""
+        self.recorder, self.extra_origin = recorder, origin or {}
         self._sim, self._rig = sim, None
         self._open = False
         self.committing = False  # an ended episode is being written: the next one waits
@@ -140,6 +141,6 @@ class Recording:
         self._flush(pose, closed)
         self._open = False
         origin = {"task": session.task, "condition": session.condition, "z": self.z, "stack": self.stack_log}
-        self.recorder.set_origin({**origin, "subtasks": session.subtasks})
+        self.recorder.set_origin({**origin, "subtasks": session.subtasks, **self.extra_origin})
         self.committing = True
         return Finished(self, self.frames)

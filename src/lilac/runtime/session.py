@@ -13,6 +13,8 @@ Safety, on top of the backend's envelope (workspace box, per-tick caps, 1 rad/s 
   stalled network loop) counts as old as it is, never as fresh;
 - a non-finite stick value is refused and zeroes the stick at once;
 - "stop" holds the robot (arm and gripper) until the next utterance or reset; ``close()`` for good;
+- ``paused`` (a reason) holds it and refuses utterances until cleared: what a front end that runs
+  timed episodes (the human study) sets between them;
 - the correction stack holds at most ``max_stack`` corrections;
 - a robot fault (a control exception the backend recovered from) holds the robot until the
   stick has been let go; a lost robot holds everything, commits any recording and refuses motion
@@ -78,6 +80,7 @@ class Session:
         self._gripper = 0
         self._history: deque[np.ndarray] = deque(maxlen=10)
         self._stopped = self._closed = False
+        self.paused: str | None = None  # why the robot is held and utterances refused, set by a front end
         self.fault: str | None = None  # why the robot is held by a fault, until the stick is let go
         self.lost: str | None = None  # the robot is gone: why; cleared by a reset that reconnects
         self._recording: Recording | None = None
@@ -151,6 +154,8 @@ class Session:
         The words are matched (a sentence-encoder pass) before taking the lock, so a tick never
         waits for the language model; only applying the match is done under the lock.
         """
+        if self.paused:
+            raise SessionError(f"not now: {self.paused}")
         match = self.policy.index.match(text)
         with self.lock:
             if match.accepted and match.act == "correction" and self.condition in ("lila", "imitation"):
@@ -181,18 +186,25 @@ class Session:
             self.messages.append(f"popped {popped.text!r}" if popped else "nothing to pop")
             return {"popped": popped.text if popped else None}
 
-    def reset(self, task: str | None = None, seed: int | None = None, condition: str | None = None) -> None:
-        """A new episode: the scene of ``seed``, a fresh stack (the instruction is kept if it applies)."""
+    def reset(
+        self,
+        task: str | None = None,
+        seed: int | None = None,
+        condition: str | None = None,
+        carry_instruction: bool = True,
+    ) -> None:
+        """A new episode: the scene of ``seed``, a fresh stack, and the instruction kept if it applies
+        (unless ``carry_instruction`` is False: a study's trial starts with nothing said)."""
         if condition is not None and condition not in self.policies:
             raise SessionError(f"condition {condition!r} is not loaded; available: {', '.join(self.policies)}")
         task = get_task(task).name if task is not None else self.task
         if seed is not None and not 0 <= int(seed) < 2**32:
             raise SessionError("seed must be in [0, 2**32)")
-        previous = self.policy.instruction
+        previous = self.policy.instruction if carry_instruction else None
         carried = self._match_for(condition or self.condition, previous)  # outside the lock: an encoder pass
         with self.lock:
             finished = self._finish_recording()
-            if self.policy.instruction is not previous:  # changed while matching (a concurrent say)
+            if carry_instruction and self.policy.instruction is not previous:  # changed while matching (a say)
                 previous = self.policy.instruction
                 carried = self._match_for(condition or self.condition, previous)
             if (condition or self.condition) != self.condition and "kinesthetic" in (condition, self.condition):
@@ -219,9 +231,12 @@ class Session:
         """``instruction`` matched again by ``condition``'s policy (None if there is none)."""
         return None if instruction is None else self.policies[condition].index.match(instruction.text)
 
-    def start_recording(self, root: str | Path, cameras: dict[str, tuple[int, int]] | None = None) -> None:
+    def start_recording(
+        self, root: str | Path, cameras: dict[str, tuple[int, int]] | None = None, origin: dict | None = None
+    ) -> None:
         """Record mode into dataset ``root``; ``cameras``: name -> (height, width) streams of a new
-        dataset (a simulated desk's cameras; an existing dataset keeps its own)."""
+        dataset (a simulated desk's cameras; an existing dataset keeps its own); ``origin``: JSON
+        added to every recorded episode's origin (a study's participant and trial)."""
         from lilac.data.recorder import Recorder
 
         if self._recording is not None:
@@ -237,7 +252,7 @@ class Session:
             raise SessionError(f"camera streams need a simulated desk; the {robot.name} robot has none")
         with self.lock:
             if self._recording is None:
-                self._recording = Recording(recorder, sim)
+                self._recording = Recording(recorder, sim, origin)
                 # Corrections already in force are events from the recording's first frame.
                 self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
 
@@ -302,13 +317,18 @@ class Session:
                 finally:
                     self.robot.close()
 
+    @property
+    def judges_subtasks(self) -> bool:
+        """Whether the backend scores the task's subtasks (the desk does; a real desk has no predicates)."""
+        return self._track is not None
+
     # --- the control step -----------------------------------------------------------------------
     def watchdog_tripped(self) -> bool:
         return self.clock() - self._stick[1] > self.config.watchdog_seconds
 
     def _held(self) -> bool:
-        """Stopped, faulted or stale: the arm holds and gripper presses are dropped."""
-        return bool(self._stopped or self.fault or self.watchdog_tripped())
+        """Stopped, paused, faulted or stale: the arm holds and gripper presses are dropped."""
+        return bool(self._stopped or self.paused or self.fault or self.watchdog_tripped())
 
     def tick(self) -> None:
         """One control step: read the stick (or let imitation act), step the robot, record."""
@@ -403,6 +423,7 @@ class Session:
                 "applied_input": self._applied_seq,
                 "watchdog": self.watchdog_tripped(),
                 "stopped": self._stopped,
+                "paused": self.paused,
                 "fault": self.fault,
                 "lost": self.lost,
                 "ready": self.robot.ready if alive else False,
