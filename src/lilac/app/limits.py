@@ -24,6 +24,7 @@ MESSAGE_RATES = {
     "pop": (10.0, 20),
     "reset": (2.0, 6),
     "record": (1.0, 4),
+    "study": (5.0, 20),  # the human study's page: a click per step, a survey's answers
 }
 
 

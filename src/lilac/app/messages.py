@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 
 MAX_TEXT = 12_000  # characters; the language layer refuses anything over 200 with a reason
 MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON escapes them
@@ -43,8 +44,9 @@ def _fields(message: dict, allowed: set[str]) -> None:
         raise MessageError(f"unexpected field {sorted(extra)[0]!r} in a {message['type']} message")
 
 
-def parse(raw: str | bytes) -> dict:
-    """The validated message, with defaults filled in."""
+def parse(raw: str | bytes, extra: dict[str, Callable[[dict], dict]] | None = None) -> dict:
+    """The validated message, with defaults filled in. ``extra``: type -> validator of the message
+    types a mode of the app adds (the human study's ``study``), held to the same rules."""
     if isinstance(raw, bytes):
         raise MessageError("binary messages are not accepted")
     try:
@@ -60,6 +62,8 @@ def parse(raw: str | bytes) -> dict:
     if not isinstance(message, dict) or not isinstance(message.get("type"), str):
         raise MessageError("a message is a JSON object with a string 'type'")
     kind = message["type"]
+    if extra and kind in extra:
+        return extra[kind](message)
     if kind == "input":
         _fields(message, {"z", "seq"})
         z = message.get("z")

@@ -18,6 +18,11 @@ Safe to put a robot behind (see docs/app.md for the numbers):
 
 Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick), ``reply``,
 ``error`` and ``ping``; binary messages are JPEG frames of the live view.
+
+A *mode* (``mode=``; the human study's ``lilac.humanstudy.runner.StudyMode``) serves its own page
+at ``/``, adds message types (validated by its ``parsers``, rate-limited in ``limits``), takes the
+requests of the types in its ``handles``, is told after every tick and when the controlling page
+leaves, and adds its view to every state as ``state["study"]``.
 """
 
 from __future__ import annotations
@@ -77,11 +82,17 @@ class AppConfig:
     """Replies that may wait for one page; one more drops it."""
 
 
-def create_app(session: Session, record_dir: Path, config: AppConfig | None = None) -> FastAPI:
+def create_app(session: Session, record_dir: Path, config: AppConfig | None = None, mode=None) -> FastAPI:
     config = config or AppConfig()
     token = config.token or new_token()
     record_dir = Path(record_dir)
-    hub = Hub(session.release_input)
+
+    def controller_left() -> None:
+        session.release_input()
+        if mode is not None:
+            mode.controller_left()
+
+    hub = Hub(controller_left)
     monitor = LoopMonitor()
     loop = ControlLoop(session.tick, config.hz, on_error=lambda exc: session.messages.append(f"tick failed: {exc}"))
     streamer = FrameStreamer(session, config.width, config.height)
@@ -100,6 +111,8 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
             ticked.clear()
             try:
                 snapshot = await run_in_threadpool(session.snapshot)
+                if mode is not None:
+                    snapshot["study"] = mode.snapshot()
             except Exception as exc:  # keep serving; the page shows the last good state
                 session.messages.append(f"state failed: {exc}")
                 continue
@@ -114,7 +127,13 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
     @asynccontextmanager
     async def lifespan(_: FastAPI):
         events = app.state.event_loop = asyncio.get_running_loop()
-        loop.after_tick = lambda: events.call_soon_threadsafe(ticked.set)
+
+        def after_tick() -> None:
+            if mode is not None:
+                mode.after_tick()
+            events.call_soon_threadsafe(ticked.set)
+
+        loop.after_tick = after_tick
         loop.start()
         streamer.start()
         tasks = [asyncio.create_task(job) for job in (refresh_state(), reap(), monitor.run())]
@@ -125,6 +144,8 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
                 task.cancel()
             loop.stop()
             streamer.stop()
+            if mode is not None:
+                mode.close()
             session.close()
 
     app = FastAPI(title="lilac", lifespan=lifespan, docs_url=None, redoc_url=None, openapi_url=None)
@@ -132,10 +153,12 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
     app.state.session, app.state.loop, app.state.streamer, app.state.hub = session, loop, streamer, hub
     app.state.config, app.state.token, app.state.monitor, app.state.record_dir = config, token, monitor, record_dir
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    if mode is not None:
+        app.mount("/study-media", StaticFiles(directory=mode.media), name="study-media")
 
     @app.get("/")
     async def index() -> FileResponse:
-        return FileResponse(STATIC / "index.html")
+        return FileResponse(STATIC / "index.html" if mode is None else mode.page)
 
     @app.get("/api/state")
     async def state() -> Response:
@@ -145,6 +168,8 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
     def handle(message: dict) -> dict | None:
         """A page's request other than the stick (in a worker thread)."""
         kind = message["type"]
+        if mode is not None and kind in mode.handles:
+            return mode.handle(message)
         if kind == "gripper":
             session.press_gripper(message["command"])
             return None
@@ -162,6 +187,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
         return {**reply, "episode": session.stop_recording()}
 
     watching = {"type": "error", "message": "watching: another page controls the robot"}
+    parsers = mode.parsers if mode is not None else None
 
     async def read(client: Client) -> None:
         """Drain the socket: the stick straight to the session, requests to the worker."""
@@ -172,7 +198,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
                 return
             arrived = session.clock() - monitor.max_unread_wait()
             try:
-                message = parse(raw["text"] if raw.get("text") is not None else raw.get("bytes") or b"")
+                message = parse(raw["text"] if raw.get("text") is not None else raw.get("bytes") or b"", parsers)
             except MessageError as exc:
                 client.drop(POLICY_VIOLATION, str(exc))
                 return

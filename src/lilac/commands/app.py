@@ -56,16 +56,9 @@ class DemoArgs:
 
 
 def serve(args: ServeArgs) -> int:
-    from lilac.app.server import AppConfig, create_app
-    from lilac.app.serving import bind, public_url, uvicorn_server
-    from lilac.language.encoder import CachedEncoder, SentenceEncoder
-    from lilac.runtime.policy import Policy
-    from lilac.runtime.session import Session
+    from lilac.app.serving import bind
 
-    if not 0 < args.port < 65536:
-        raise ValueError(f"--port must be in 1..65535, got {args.port}")
-    if args.token is not None and not re.fullmatch(r"[A-Za-z0-9_-]{16,200}", args.token):
-        raise ValueError("--token must be 16 to 200 ASCII letters, digits, '-' or '_'")
+    check_address(args)
     for run in args.run:
         if not (run / "config.json").exists():
             raise FileNotFoundError(f"{run}: no trained run (train one with `lilac train`, or run `lilac demo`)")
@@ -73,37 +66,64 @@ def serve(args: ServeArgs) -> int:
         raise ValueError("nothing to serve: give --run, or keep --teleop to record demonstrations first")
     sock = bind(args.host, args.port)  # first: a port clash fails here, before any URL is printed
     try:
-        robot = make_serve_robot(args)
-        encoder = CachedEncoder(SentenceEncoder())
-        policies = {}
-        for run in args.run:
-            policy = Policy.load(run, encoder=encoder, state_names=robot.state_names, objects=robot.objects())
-            if policy.kind in policies:
-                raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
-            policies[policy.kind] = policy
-        if args.teleop or args.kinesthetic:
-            from lilac.language.gating import OfflineLabeler
-            from lilac.runtime.teleop import KinestheticPolicy, TeleopPolicy
-
-            labeler = OfflineLabeler(encoder, robot.objects())
-            if args.teleop:
-                policies["teleop"] = TeleopPolicy(labeler, robot.control_hz)
-            if args.kinesthetic:
-                policies["kinesthetic"] = KinestheticPolicy(labeler, robot.control_hz)
-        session = Session(policies, robot)
-        if args.frame == "view":
-            from lilac.language.viewpoint import yaw_of_view
-            from lilac.world.scene import CAMERAS
-
-            session.set_view_yaw(yaw_of_view(*CAMERAS["overview"][:2]))  # the live view's camera
-        config = AppConfig(width=args.width, height=args.height, host=args.host, token=args.token)
-        app = create_app(session, args.record_dir, config)
-        url = public_url(args.host, sock.getsockname()[1], app.state.token)
-        print(f"lilac app: {url}  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
-        uvicorn_server(app).run(sockets=[sock])
+        session = open_session(args, args.run, teleop=args.teleop, kinesthetic=args.kinesthetic)
+        run_app(args, sock, session, args.record_dir)
     finally:
         sock.close()
     return 0
+
+
+def check_address(args) -> None:
+    if not 0 < args.port < 65536:
+        raise ValueError(f"--port must be in 1..65535, got {args.port}")
+    if args.token is not None and not re.fullmatch(r"[A-Za-z0-9_-]{16,200}", args.token):
+        raise ValueError("--token must be 16 to 200 ASCII letters, digits, '-' or '_'")
+
+
+def open_session(args, runs, teleop: bool = False, kinesthetic: bool = False):
+    """The robot of ``args`` (``make_serve_robot``), one policy per run (one run per kind), and the
+    teleop/kinesthetic conditions when asked, as a ``Session``; directions in the view's frame unless
+    ``args.frame`` is "robot"."""
+    from lilac.language.encoder import CachedEncoder, SentenceEncoder
+    from lilac.runtime.policy import Policy
+    from lilac.runtime.session import Session
+
+    robot = make_serve_robot(args)
+    encoder = CachedEncoder(SentenceEncoder())
+    policies = {}
+    for run in runs:
+        policy = Policy.load(run, encoder=encoder, state_names=robot.state_names, objects=robot.objects())
+        if policy.kind in policies:
+            raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
+        policies[policy.kind] = policy
+    if teleop or kinesthetic:
+        from lilac.language.gating import OfflineLabeler
+        from lilac.runtime.teleop import KinestheticPolicy, TeleopPolicy
+
+        labeler = OfflineLabeler(encoder, robot.objects())
+        if teleop:
+            policies["teleop"] = TeleopPolicy(labeler, robot.control_hz)
+        if kinesthetic:
+            policies["kinesthetic"] = KinestheticPolicy(labeler, robot.control_hz)
+    session = Session(policies, robot)
+    if args.frame == "view":
+        from lilac.language.viewpoint import yaw_of_view
+        from lilac.world.scene import CAMERAS
+
+        session.set_view_yaw(yaw_of_view(*CAMERAS["overview"][:2]))  # the live view's camera
+    return session
+
+
+def run_app(args, sock, session, record_dir: Path, mode=None, label: str = "lilac app") -> None:
+    """Serve ``session`` (and ``mode``) on the bound ``sock`` until Ctrl-C, after printing the URL."""
+    from lilac.app.server import AppConfig, create_app
+    from lilac.app.serving import public_url, uvicorn_server
+
+    config = AppConfig(width=args.width, height=args.height, host=args.host, token=args.token)
+    app = create_app(session, record_dir, config, mode=mode)
+    url = public_url(args.host, sock.getsockname()[1], app.state.token)
+    print(f"{label}: {url}  (conditions: {', '.join(session.policies)}; Ctrl-C stops)", flush=True)
+    uvicorn_server(app).run(sockets=[sock])
 
 
 def make_serve_robot(args: ServeArgs):

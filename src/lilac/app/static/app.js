@@ -3,6 +3,9 @@
 // typing, a slow frame or a lost message never blocks it (the server's watchdog holds the robot
 // if input stops arriving). The server pings the page and drops it if it does not answer (a
 // stalled page must not keep control); the access token of this page's URL opens the socket.
+// Another page can build on this one (the human study's, study.js): every message from the server
+// is also dispatched as a "lilac-message" event on the document, `window.lilacSend` sends one, and
+// the episode controls (condition, task, seed, reset, record) are used only where the page has them.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
@@ -40,6 +43,7 @@ function connect() {
     else if (message.type === "state") showState(message);
     else if (message.type === "reply") showReply(message);
     else if (message.type === "error") showError(message.message);
+    document.dispatchEvent(new CustomEvent("lilac-message", { detail: message }));
   };
 }
 
@@ -67,7 +71,7 @@ function hello(message) {
 }
 
 function fill(select, values) {
-  select.replaceChildren(...values.map((v) => new Option(v, v)));
+  if (select) select.replaceChildren(...values.map((v) => new Option(v, v)));
 }
 
 function showFrame(blob) {
@@ -81,11 +85,12 @@ function showState(state) {
   window.lilacState = state; // for people poking at the page, and for the browser tests
   stickAxes = state.stick_axes || 2;
   const held = state.lost ? `robot lost: ${state.lost}` : state.fault ? `fault: ${state.fault} (let go of the stick)`
-    : !state.ready ? "homing" : state.watchdog ? "holding (no input)" : state.stopped ? "stopped" : "";
+    : !state.ready ? "homing" : state.paused ? "holding (between episodes)" : state.watchdog ? "holding (no input)"
+    : state.stopped ? "stopped" : "";
   setPill("watchdog", held || "live", !held);
   $("rate").textContent = state.loop && state.loop.period_ms_median ? `tick ${state.loop.period_ms_median} ms` : "";
   for (const name of ["task", "condition"]) {
-    if (state[name] !== shown[name]) $(name).value = shown[name] = state[name]; // only when the server's changes
+    if ($(name) && state[name] !== shown[name]) $(name).value = shown[name] = state[name]; // only on a change
   }
   const items = [];
   if (state.instruction) items.push(`<li><b>instruction:</b> ${escape(state.instruction)}</li>`);
@@ -94,11 +99,11 @@ function showState(state) {
   $("axes").tBodies[0].innerHTML = state.axes
     .map((axis, i) => `<tr><td class="${i ? "axis-y" : "axis-x"}">${i ? "up/down" : "left/right"}</td>${describeAxis(axis)}</tr>`)
     .join("") || '<tr><td class="muted">no control space (imitation acts alone, or no instruction)</td></tr>';
-  $("subtasks").innerHTML = Object.entries(state.subtasks)
+  if ($("subtasks")) $("subtasks").innerHTML = Object.entries(state.subtasks)
     .map(([name, done]) => `<span class="${done ? "done" : ""}">${name}</span>`).join("");
   $("status").textContent = `${state.robot} t ${state.time}s  ee (${(state.ee || []).join(", ")})  gripper ${state.gripper_opening}` +
     (Object.keys(state.safety).length ? `  safety: ${Object.keys(state.safety).join(", ")}` : "");
-  $("record").checked = state.recording;
+  if ($("record")) $("record").checked = state.recording;
   $("log").innerHTML = state.messages.map((m) => `<li>${escape(m)}</li>`).join("");
 }
 
@@ -188,7 +193,8 @@ function sendInput() {
 }
 
 function typing() {
-  return document.activeElement === $("utterance") || document.activeElement?.tagName === "INPUT" && document.activeElement.type === "number";
+  const active = document.activeElement;
+  return active?.tagName === "TEXTAREA" || active?.tagName === "INPUT" && ["text", "number"].includes(active.type);
 }
 
 const STEER_KEYS = new Set(["ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight", "w", "a", "s", "d"]);
@@ -240,6 +246,7 @@ function setupStick() {
 }
 
 function reset() {
+  if (!$("seed")) return; // a page without the episode controls (the study's: its plan sets the scene)
   const seed = Number($("seed").value);
   if (!Number.isInteger(seed) || seed < 0 || seed >= 2 ** 32) return showError("The seed must be a whole number from 0 to 4294967295.");
   send({ type: "reset", task: $("task").value, condition: $("condition").value, seed });
@@ -254,10 +261,11 @@ $("say-form").addEventListener("submit", (event) => {
 });
 $("pop").addEventListener("click", () => send({ type: "pop" }));
 $("gripper").addEventListener("click", () => send({ type: "gripper", command: "toggle" }));
-$("reset").addEventListener("click", reset);
-$("record").addEventListener("change", (event) => send({ type: "record", on: event.target.checked }));
+$("reset")?.addEventListener("click", reset);
+$("record")?.addEventListener("change", (event) => send({ type: "record", on: event.target.checked }));
 document.querySelectorAll("[data-say]").forEach((b) => b.addEventListener("click", () => send({ type: "say", text: b.dataset.say })));
 
+window.lilacSend = send;
 setupStick();
 connect();
 setInterval(sendInput, SEND_MS);
