@@ -13,6 +13,7 @@ import tyro
 
 from lilac.commands import app as app_commands
 from lilac.commands import data as data_commands
+from lilac.commands import human_study as human_study_commands
 from lilac.commands import language as language_commands
 from lilac.commands import robot as robot_commands
 from lilac.commands import study as study_commands
@@ -38,6 +39,10 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("language", "eval"): (language_commands.EvalArgs, language_commands.run_eval),
     ("robot", "check"): (robot_commands.CheckArgs, robot_commands.check),
     ("robot", "register"): (robot_commands.RegisterArgs, robot_commands.register),
+    ("human-study", "plan"): (human_study_commands.PlanArgs, human_study_commands.run_plan),
+    ("human-study", "serve"): (human_study_commands.ServeArgs, human_study_commands.run_serve),
+    ("human-study", "validate"): (human_study_commands.ValidateArgs, human_study_commands.run_validate),
+    ("human-study", "analyze"): (human_study_commands.AnalyzeArgs, human_study_commands.run_analyze),
 }
 
 
@@ -58,7 +63,7 @@ def _usage() -> str:
     lines = ["usage: lilac <group> <command> [options]   (lilac <group> <command> --help)", "", "commands:"]
     for key, (args_type, _) in COMMANDS.items():
         summary = (args_type.__doc__ or "").strip().splitlines()[0]
-        lines.append(f"  lilac {' '.join(key):<16} {summary}")
+        lines.append(f"  lilac {' '.join(key):<22} {summary}")
     return "\n".join(lines)
 
 

@@ -1,0 +1,110 @@
+"""The plan: balanced condition orders, tasks used equally often, scenes held out from the training data."""
+
+import itertools
+import json
+from collections import Counter
+
+import pytest
+
+from lilac.humanstudy.plan import (
+    PlanConfig,
+    PlanError,
+    balance,
+    load_plan,
+    make_plan,
+    training_scenes,
+    williams_rows,
+    write_plan,
+)
+from lilac.world.tasks import TASKS
+
+
+def within_one(counts) -> bool:
+    counts = list(counts)
+    return max(counts) - min(counts) <= 1
+
+
+@pytest.mark.parametrize("n", [6, 12, 7])
+def test_orders_tasks_and_scenes_are_balanced(tiny_dataset, n):
+    plan = make_plan(PlanConfig(participants=n, seed=5), tiny_dataset)
+    stats = balance(plan)
+    orders = Counter(tuple(p.order) for p in plan.participants)
+    every_order = list(itertools.permutations(plan.config.conditions))
+    if n % 6 == 0:  # each of the 6 orders equally often
+        assert set(orders) == set(every_order) and set(orders.values()) == {n // 6}
+    else:  # a balanced Latin square in turn: positions and carry-over within one
+        assert within_one(orders[o] for o in every_order)
+    for condition, at in stats["positions"].items():
+        assert within_one(at) and sum(at) == n, (condition, at)
+    assert within_one(
+        stats["follows"].get(f"{a} > {b}", 0) for a, b in itertools.permutations(plan.config.conditions, 2)
+    )
+    assert within_one(stats["tasks"].values()) and sum(stats["tasks"].values()) == 3 * n
+
+    used, _ = training_scenes(tiny_dataset)
+    trial_scenes = []
+    for p in plan.participants:
+        assert len(set(p.tasks)) == 3 and set(p.order) == set(plan.config.conditions)
+        assert set(p.trial_seeds) == set(p.tasks) and all(len(s) == 2 for s in p.trial_seeds.values())
+        assert {q["task"] for q in p.practice.values()} == {p.tasks[0]}  # practice before the first task's trials
+        trial_scenes += [(t, s) for t, seeds in p.trial_seeds.items() for s in seeds]
+        trial_scenes += [(q["task"], q["seed"]) for q in p.practice.values()]
+    trial_scenes += list(plan.video_seeds.items())
+    seeds = [s for _, s in trial_scenes]
+    assert not set(seeds) & used, "a study scene is in the training data"
+    assert len(set(trial_scenes)) == len(trial_scenes), "two episodes of the plan share a scene"
+
+
+def test_the_same_seed_gives_the_same_plan_and_another_seed_another(tiny_dataset):
+    a = make_plan(PlanConfig(participants=7, seed=1), tiny_dataset).as_dict()
+    b = make_plan(PlanConfig(participants=7, seed=1), tiny_dataset).as_dict()
+    c = make_plan(PlanConfig(participants=7, seed=2), tiny_dataset).as_dict()
+    assert a == b and a["participants"] != c["participants"]
+
+
+def test_williams_rows_balance_positions_and_carry_over():
+    for k in (2, 3, 4, 5):
+        rows = williams_rows(k)
+        assert len(rows) == (k if k % 2 == 0 else 2 * k)
+        for square in (rows[i : i + k] for i in range(0, len(rows), k)):
+            assert all(sorted(column) == list(range(k)) for column in zip(*square, strict=True))
+        pairs = Counter(pair for row in rows for pair in itertools.pairwise(row))
+        assert len(set(pairs.values())) == 1 and len(pairs) == k * (k - 1)
+
+
+def test_plan_is_written_with_config_and_materials_and_never_overwritten(tiny_dataset, tmp_path):
+    plan = make_plan(PlanConfig(participants=2, tasks_per_participant=2, conditions=("lila", "lilac")), tiny_dataset)
+    write_plan(plan, tmp_path / "study")
+    root = tmp_path / "study"
+    assert json.loads((root / "plan_config.json").read_text())["participants"] == 2
+    assert (root / "materials" / "survey.toml").exists() and (root / "materials" / "conditions" / "lila.md").exists()
+    assert not (root / "materials" / "conditions" / "imitation.md").exists()
+    assert load_plan(root).as_dict() == plan.as_dict()
+    with pytest.raises(PlanError, match="already holds a plan"):
+        write_plan(plan, root)
+    assert [p.id for p in plan.participants] == ["P01", "P02"]
+
+
+@pytest.mark.parametrize(
+    ("config", "message"),
+    [
+        ({"tasks": ("fly",)}, "unknown task 'fly'"),
+        ({"conditions": ("lilac",)}, "at least two conditions"),
+        ({"conditions": ("lilac", "teleop")}, "unknown condition 'teleop'"),
+        ({"participants": 0}, "--participants must be 1 to 999"),
+        ({"tasks_per_participant": 6}, "--tasks-per-participant must be 1 to 5"),
+        ({"trial_seconds": float("nan")}, "--trial-seconds must be 1 to 3600"),
+    ],
+)
+def test_bad_plans_are_refused_in_one_line(tiny_dataset, config, message):
+    with pytest.raises(PlanError, match=message):
+        make_plan(PlanConfig(**config), tiny_dataset)
+
+
+def test_a_plan_needs_the_training_data_and_a_broken_plan_file_is_named(tiny_dataset, tmp_path):
+    with pytest.raises(FileNotFoundError, match="hold its scenes out"):
+        make_plan(PlanConfig(), tmp_path / "nothing")
+    write_plan(make_plan(PlanConfig(participants=1, tasks=TASKS[:3]), tiny_dataset), tmp_path / "s")
+    (tmp_path / "s" / "plan.json").write_text('{"config": {}}')
+    with pytest.raises(PlanError, match="not a plan this version can read"):
+        load_plan(tmp_path / "s")

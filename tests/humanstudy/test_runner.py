@@ -1,0 +1,243 @@
+"""The study mode's server side: participants through every step, refusals, abort and redo, crash and resume."""
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+
+from lilac.data.dataset import load
+from lilac.humanstudy.events import read_events
+from lilac.humanstudy.records import read_participant
+from lilac.humanstudy.runner import StudyMode, participant_root
+from lilac.humanstudy.validate import validate_study
+from lilac.robot.desk import DeskRobot
+from lilac.runtime.session import Session
+from lilac.world.tasks import SUBTASKS
+from tests.humanstudy.conftest import ScriptedParticipant, idle, new_study
+
+
+@pytest.fixture()
+def study(tiny_dataset, tmp_path):
+    return new_study(tmp_path / "study", tiny_dataset, participants=2)
+
+
+@pytest.fixture()
+def mode(study, study_policies, robot):
+    mode = StudyMode(study, Session(study_policies, robot))
+    yield mode
+    mode.close()
+
+
+def events(root, pid="P01") -> list[dict]:
+    return read_events(participant_root(root, pid) / "events.jsonl")[0]
+
+
+def log_bytes(root, pid="P01") -> bytes:
+    return (participant_root(root, pid) / "events.jsonl").read_bytes()
+
+
+def test_a_participant_goes_through_every_step_and_the_logs_validate(study, mode):
+    person = ScriptedParticipant(mode, rate=lambda condition, item: {"imitation": 2, "lila": 4, "lilac": 6}[condition])
+    reply = person.run("P01")
+    assert reply["content"]["kind"] == "done" and reply["step"] == reply["steps"] - 1
+    log = events(study)
+    kinds = [e["event"] for e in log]
+    assert kinds[0] == "session_start" and kinds[-1] == "participant_done"
+    ends = [e for e in log if e["event"] == "episode_end"]
+    assert [e["outcome"] for e in ends] == ["time_limit"] * 6  # 3 practice + 3 trials; the tiny models do little
+    order = mode.plan.participant("P01").order
+    trials = [e for e in log if e["event"] == "episode_start" and e["kind"] == "trial"]
+    assert [e["condition"] for e in trials] == order and len({e["scene_seed"] for e in trials}) == 1  # matched
+    assert all(e["ticks"] == 20 and e["seconds"] == 2.0 for e in ends if e["step"] in {t["step"] for t in trials})
+    said = [e for e in log if e["event"] == "utterance"]
+    corrections = [e for e in said if e["kind"] == "directional"]
+    assert {e["accepted"] for e in corrections if e["tick"] >= 0} >= {True}
+    by_step = {e["step"]: e for e in log if e["event"] == "episode_start"}
+    lilac_corrections = [e for e in corrections if by_step[e["step"]]["condition"] == "lilac"]
+    assert all(e["accepted"] for e in lilac_corrections) and all(e["stack"] == 1 for e in lilac_corrections)
+    lila_corrections = [e for e in said if by_step[e["step"]]["condition"] == "lila" and e["act"] == "correction"]
+    assert not lila_corrections  # the scripted participant only corrects in LILAC
+    lilac_trial = next(
+        e for e in ends if by_step[e["step"]]["condition"] == "lilac" and by_step[e["step"]]["kind"] == "trial"
+    )
+    assert lilac_trial["corrections"] == 1 and 0 < lilac_trial["correction_ticks"] <= 15
+    answers = [e for e in log if e["event"] == "survey_submitted"]
+    assert [a["condition"] for a in answers] == order and answers[0]["answers"]["ease"] in (2, 4, 6)
+    assert [e["seq"] for e in log] == list(range(len(log))) and all(
+        b["time"] >= a["time"] for a, b in itertools.pairwise(log)
+    )
+
+    report = validate_study(study)
+    assert report["ok"], report["problems"]
+    assert report["participants"]["P01"]["finished"] and report["participants"]["P01"]["dataset_episodes"] == 6
+    data = load(participant_root(study, "P01") / "dataset")
+    origins = [json.loads(e["origin"])["study"] for e in data.episodes]
+    assert [(o["kind"], o["attempt"]) for o in origins] == [("practice", 1), ("trial", 1)] * 3
+    assert all(o["participant"] == "P01" for o in origins)
+    assert "P01" in json.dumps(origins) and "Alice" not in log_bytes(study).decode()
+
+
+def test_the_robot_holds_between_episodes_and_the_apps_reset_and_record_are_refused(study, mode):
+    person = ScriptedParticipant(mode)
+    person.run("P01", until_step=3)  # the first practice, ready
+    session = mode.session
+    assert session.paused and mode.snapshot()["phase"] == "ready"
+    with pytest.raises(ValueError, match="not now"):
+        session.say(person.exemplar("instruction", "open-drawer"))
+    assert person.say("open the drawer")["type"] == "error"
+    for kind in ("reset", "record"):
+        reply = mode.handle({"type": kind, "task": "clean-trash", "seed": 1, "condition": "lilac", "on": True})
+        assert reply["type"] == "error" and "plan sets the task" in reply["message"]
+    before = session.robot.tcp_pose()[0].copy()
+    for _ in range(5):
+        session.set_input([1.0, 0.0])
+        session.tick()
+    assert np.linalg.norm(session.robot.tcp_pose()[0] - before) < 1e-3
+
+
+def test_ids_and_survey_answers_are_refused_with_reasons_and_nothing_logged_is_lost(study, mode):
+    person = ScriptedParticipant(mode)
+    for pid, reason in (
+        ("Alice Smith", "never a name"),
+        ("P99", "unknown participant id 'P99'"),
+        ("", "letters and digits"),
+    ):
+        reply = person.ask("join", participant=pid)
+        assert reason in reply["error"] and reply["content"]["kind"] == "join"
+    assert not (study / "participants").exists() or not any((study / "participants").iterdir())
+    reply = person.run("P01", until_step=5)
+    assert reply["content"]["kind"] == "survey"
+    before = log_bytes(study)
+    for item, value, reason in (
+        ("ease", 8, "from 1 to 7, got 8"),
+        ("ease", 0, "got 0"),
+        ("speed", 4, "unknown survey item"),
+    ):
+        assert reason in person.ask("answer", item=item, value=value)["error"]
+    assert "7 left" in person.ask("submit")["error"]
+    assert "that was for step 2" in mode.handle({"type": "study", "action": "next", "step": 2})["error"]
+    assert log_bytes(study) == before  # refusals write nothing and lose nothing
+    person.ask("answer", item="ease", value=3)
+    assert log_bytes(study).startswith(before) and person.ask("show")["content"]["answers"] == {"ease": 3}
+    assert "6 left" in person.ask("submit")["error"]
+
+
+def test_abort_and_redo_are_logged_and_the_last_scored_attempt_counts(study, mode):
+    person = ScriptedParticipant(mode)
+    person.run("P01", until_step=4)  # the first trial, ready
+    assert person.ask("start").get("error") is None
+    person.tick(4)
+    reply = person.ask("abort", reason="the arm is about to hit the shelf")
+    assert reply["phase"] == "ended" and reply["result"]["outcome"] == "aborted"
+    assert person.ask("redo", reason="a fair second try")["phase"] == "ready"
+    assert person.ask("start")["attempt"] == 2
+    person.tick(3)
+    assert person.ask("redo", reason="restarted by mistake")["phase"] == "ready"  # redo while running
+    person.episode("open-drawer")
+    reply = person.ask("show")
+    assert reply["phase"] == "ended" and reply["attempt"] == 3 and reply["result"]["outcome"] == "time_limit"
+    log = [e for e in events(study) if e.get("step") == 4]
+    assert [(e["event"], e.get("outcome")) for e in log if e["event"] in ("episode_end", "redo")] == [
+        ("episode_end", "aborted"),
+        ("redo", None),
+        ("episode_end", "redo"),
+        ("episode_end", "time_limit"),
+    ]
+    assert next(e for e in log if e["event"] == "redo")["reason"] == "a fair second try"
+    record = read_participant(study, mode.plan, "P01")
+    assert len(record.trials) == 1 and record.trials[0]["outcome"] == "time_limit" and record.trials[0]["attempts"] == 3
+    assert record.counts["redone"] == 2 and record.counts["aborted"] == 1
+
+
+def test_a_server_dying_mid_episode_resumes_at_the_same_step(study, study_policies, robot):
+    crashed = StudyMode(study, Session(study_policies, robot))
+    person = ScriptedParticipant(crashed)
+    person.run("P01", until_step=4)
+    person.ask("start")
+    person.say(person.exemplar("instruction", "open-drawer"))
+    person.tick(12)  # the crash: no episode_end, no commit (the mode is dropped), the log's last line cut short
+    crashed.worker.shutdown(wait=True)
+    with open(participant_root(study, "P01") / "events.jsonl", "ab") as handle:
+        handle.write(b'{"seq": 99, "event": "utter')
+    before = log_bytes(study)
+
+    restarted = StudyMode(study, Session(study_policies, robot))
+    try:
+        with pytest.warns(UserWarning, match="incomplete"):
+            reply = ScriptedParticipant(restarted).ask("join", participant="P01")
+        assert (reply["step"], reply["phase"], reply["attempt"]) == (4, "ready", 1)
+        assert log_bytes(study).startswith(before)
+        new = [e for e in events(study) if e["seq"] >= 0][-2:]
+        assert new[0]["event"] == "episode_end" and new[0]["outcome"] == "interrupted"
+        assert new[0]["dataset_episode"] is None and new[1]["event"] == "session_start" and new[1]["resumed"]
+        ScriptedParticipant(restarted).run("P01")
+        report = validate_study(study)
+        assert report["ok"], report["problems"] and report["warnings"]
+        assert any("not a complete event" in w for w in report["warnings"])
+        assert read_participant(study, restarted.plan, "P01").counts["interrupted"] == 1
+    finally:
+        restarted.close()
+
+
+def test_a_page_closing_mid_episode_interrupts_it_and_keeps_its_frames(study, mode):
+    person = ScriptedParticipant(mode)
+    person.run("P01", until_step=4)
+    person.ask("start")
+    person.say(person.exemplar("instruction", "open-drawer"))
+    person.tick(15)
+    mode.controller_left()
+    idle(mode)
+    view = mode.snapshot()
+    assert (view["phase"], view["attempt"]) == ("ready", 1) and mode.session.paused
+    end = [e for e in events(study) if e["event"] == "episode_end"][-1]
+    assert end["outcome"] == "interrupted" and end["reason"] == "the page closed during the episode"
+    assert end["dataset_episode"] is not None  # the frames are committed, marked as interrupted by the log
+    assert "another participant" not in (person.ask("join", participant="P02").get("error") or "")
+    assert mode.pid == "P02"
+
+
+class DeskWithoutPredicates(DeskRobot):
+    """The desk as a real desk is to the study: no predicates to score subtasks with."""
+
+    def track(self, task):
+        return None
+
+
+def test_the_experimenter_scores_subtasks_when_the_robot_has_no_predicates(study, study_policies, sim):
+    mode = StudyMode(study, Session(study_policies, DeskWithoutPredicates(sim=sim)))
+    try:
+        person = ScriptedParticipant(mode)
+        person.run("P01", until_step=4)
+        assert mode.snapshot()["manual"]
+        person.ask("start")
+        person.tick(3)
+        assert person.ask("score", subtask="reach", done=True).get("error") is None
+        assert "unknown subtask 'lift'" in person.ask("score", subtask="lift", done=True)["error"]
+        person.tick(2)
+        assert mode.snapshot()["subtasks"]["reach"]
+        reply = person.ask("score", subtask="complete", done=True)
+        assert reply["phase"] == "ended" and reply["result"]["outcome"] == "complete"
+        end = [e for e in events(study) if e["event"] == "episode_end"][-1]
+        assert end["scored_by"] == "experimenter" and end["seconds_to_complete"] == 0.5
+        assert end["subtasks"] == {"reach": True, "grasp": False, "transfer": False, "complete": True}
+        scored = [e for e in events(study) if e["event"] == "subtask"]
+        assert [(e["subtask"], e["source"], e["tick"]) for e in scored] == [
+            ("reach", "experimenter", 3),
+            ("complete", "experimenter", 5),
+        ]
+    finally:
+        mode.close()
+
+
+def test_the_world_scores_subtasks_on_the_desk_and_the_experimenter_cannot(study, mode):
+    person = ScriptedParticipant(mode)
+    person.run("P01", until_step=4)
+    person.ask("start")
+    assert "world's predicates" in person.ask("score", subtask="complete", done=True)["error"]
+    assert set(mode.snapshot()["subtasks"]) == set(SUBTASKS)
+
+
+def test_only_the_plans_conditions_may_be_served(study, study_policies, robot):
+    with pytest.raises(ValueError, match="give exactly one run per plan condition"):
+        StudyMode(study, Session({k: study_policies[k] for k in ("lila", "lilac")}, robot))
