@@ -1,7 +1,10 @@
+import itertools
+
+import numpy as np
 import pytest
 from scipy import stats as scipy_stats
 
-from lilac.study.stats import holm, mcnemar, wilcoxon, wilson
+from lilac.study.stats import cochran_q, friedman, holm, mcnemar, signed_rank, wilcoxon, wilson
 
 
 def test_wilson_interval_known_values_and_edges():
@@ -32,3 +35,37 @@ def test_wilcoxon_and_holm():
     adjusted = holm([0.01, 0.04, 0.03])
     assert adjusted == pytest.approx([0.03, 0.06, 0.06])
     assert all(a >= p for a, p in zip(adjusted, [0.01, 0.04, 0.03], strict=True))
+
+
+def test_cochran_q_and_friedman_agree_with_their_textbook_forms():
+    a = [True] * 3 + [False] * 9 + [True] * 4
+    b = [True] * 3 + [True] * 9 + [False] * 4
+    q = cochran_q([[x, y] for x, y in zip(a, b, strict=True)])
+    assert q["q"] == pytest.approx((9 - 4) ** 2 / (9 + 4))  # k = 2: McNemar's chi-square
+    rows = [[1, 2, 3], [2, 2, 5], [1, 4, 6], [3, 5, 4], [2, 3, 7]]
+    expected = scipy_stats.friedmanchisquare(*np.array(rows).T)
+    assert friedman(rows)["p"] == pytest.approx(expected.pvalue) and friedman(rows)["df"] == 2
+    assert cochran_q([[1, 1, 1], [0, 0, 0]])["p"] == 1.0 and friedman([[4, 4, 4], [2, 2, 2]])["p"] == 1.0
+    with pytest.raises(ValueError, match="three conditions"):
+        friedman([[1, 2], [2, 3]])
+
+
+def test_signed_rank_is_exact_with_ties_and_agrees_with_scipy_without():
+    rng = np.random.default_rng(0)
+    for _ in range(100):  # every sign assignment, counted by brute force
+        n = int(rng.integers(1, 9))
+        a, b = rng.integers(1, 8, n), rng.integers(1, 8, n)
+        d = (b - a).astype(float)
+        d = d[d != 0]
+        if not len(d):
+            assert signed_rank(list(a), list(b))["p"] == 1.0
+            continue
+        ranks = scipy_stats.rankdata(abs(d))
+        observed, centre = ranks[d > 0].sum(), ranks.sum() / 2
+        sums = [ranks[list(signs)].sum() for signs in itertools.product([False, True], repeat=len(d))]
+        brute = np.mean([abs(x - centre) >= abs(observed - centre) - 1e-9 for x in sums])
+        assert signed_rank(list(a), list(b))["p"] == pytest.approx(brute, abs=1e-12)
+    x = rng.normal(size=25)
+    assert signed_rank([0.0] * 25, list(x))["p"] == pytest.approx(scipy_stats.wilcoxon(x, method="exact").pvalue)
+    result = signed_rank([2] * 12, [6, 7] * 6)
+    assert result["p"] == pytest.approx(2 / 4096) and result["median_difference"] == 4.5 and result["nonzero"] == 12

@@ -6,8 +6,8 @@ Units and pairing (``docs/human-study.md`` says why):
   trials; Cochran's Q over the blocks every condition completed, and the exact McNemar test between
   LILAC and each baseline over the blocks both completed.
 - Likert: one answer per participant, item and condition. Means with 95 % t intervals; Friedman's
-  test over the participants who rated every condition, and the Wilcoxon signed-rank test between
-  LILAC and each baseline.
+  test over the participants who rated every condition, and the exact Wilcoxon signed-rank test
+  between LILAC and each baseline (zero differences dropped, ties given mid-ranks).
 - Holm's adjustment within each family: the omnibus success tests, the pairwise success tests
   (H1's), the omnibus Likert tests, the pairwise Likert tests (H2's).
 - H1 (as the simulated study's): LILAC's rate is higher than each baseline's on grasp, transfer and
@@ -126,7 +126,7 @@ def likert_tests(surveys: dict[str, dict[str, dict[str, int]]], items: list[str]
                 for answers in surveys.values()
                 if a in answers and b in answers and item in answers[a] and item in answers[b]
             ]
-            result = stats.wilcoxon([x for x, _ in pairs], [y for _, y in pairs])
+            result = stats.signed_rank([x for x, _ in pairs], [y for _, y in pairs])
             pairwise.append({"a": a, "b": b, "measure": item, **result})
     return _adjust(omnibus), _adjust(pairwise)
 

@@ -9,7 +9,7 @@ p-values are reported raw and Holm-adjusted over the whole family of tests the s
 
 For more than two conditions at once (the human study's omnibus tests), blocks of matched
 outcomes, one per condition: Cochran's Q for binary outcomes, Friedman's test for ordinal ones
-(Likert answers).
+(Likert answers); between two conditions on ordinal values, the exact signed-rank test.
 """
 
 from __future__ import annotations
@@ -50,6 +50,35 @@ def wilcoxon(a: list[float], b: list[float]) -> dict:
         return {"test": "wilcoxon", "n": len(diffs), "median_difference": 0.0, "p": 1.0}
     p = float(stats.wilcoxon(diffs, zero_method="zsplit").pvalue)
     return {"test": "wilcoxon", "n": len(diffs), "median_difference": float(np.median(diffs)), "p": p}
+
+
+def signed_rank(a: list[float], b: list[float]) -> dict:
+    """Exact Wilcoxon signed-rank test of paired ordinal values (Likert answers), fast and deterministic.
+
+    Zero differences are dropped (Wilcoxon's own convention), tied |differences| share mid-ranks,
+    and the rank sum's null distribution is counted exactly over every sign assignment (a
+    subset-sum recursion on doubled ranks, so ties cost nothing): scipy's default for tied data
+    is a permutation test that takes seconds and, past 13 pairs, draws at random.
+    """
+    diffs = np.asarray(b, float) - np.asarray(a, float)
+    if len(diffs) != len(a):
+        raise ValueError("paired values need the same number of each")
+    nonzero = diffs[diffs != 0]
+    out = {"test": "wilcoxon-exact", "n": len(diffs), "nonzero": len(nonzero)}
+    out["median_difference"] = float(np.median(diffs)) if len(diffs) else 0.0
+    if len(nonzero) == 0:
+        return {**out, "p": 1.0}
+    doubled = np.round(2 * stats.rankdata(np.abs(nonzero))).astype(int)  # mid-ranks are halves
+    null = np.zeros(int(doubled.sum()) + 1)
+    null[0] = 1.0
+    for rank in doubled:  # each rank joins the positive sum with probability 1/2
+        shifted = np.zeros_like(null)
+        shifted[rank:] = null[: len(null) - rank]
+        null = 0.5 * (null + shifted)
+    observed = int(doubled[nonzero > 0].sum())
+    centre = doubled.sum() / 2
+    extreme = np.abs(np.arange(len(null)) - centre) >= abs(observed - centre) - 1e-9
+    return {**out, "p": float(min(1.0, null[extreme].sum()))}
 
 
 def cochran_q(blocks: list[list[bool]]) -> dict:
