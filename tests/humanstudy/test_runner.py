@@ -241,3 +241,31 @@ def test_the_world_scores_subtasks_on_the_desk_and_the_experimenter_cannot(study
 def test_only_the_plans_conditions_may_be_served(study, study_policies, robot):
     with pytest.raises(ValueError, match="give exactly one run per plan condition"):
         StudyMode(study, Session({k: study_policies[k] for k in ("lila", "lilac")}, robot))
+
+
+class Clock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_a_trial_is_one_dataset_episode_even_when_input_pauses_for_long(study, study_policies, robot):
+    clock = Clock()
+    mode = StudyMode(study, Session(study_policies, robot, clock=clock))
+    try:
+        person = ScriptedParticipant(mode)
+        person.run("P01", until_step=4)
+        person.ask("start")
+        person.say(person.exemplar("instruction", "open-drawer"))
+        while mode.episode is not None:  # no input at all, 0.5 s a tick: 10 s without input
+            mode.session.tick()
+            mode.after_tick()
+            clock.now += 0.5
+        idle(mode)
+        end = [e for e in events(study) if e["event"] == "episode_end"][-1]
+        data = load(participant_root(study, "P01") / "dataset")
+        assert end["dataset_episode"] == len(data.episodes) - 1 and data.episodes[-1]["length"] >= 19
+    finally:
+        mode.close()

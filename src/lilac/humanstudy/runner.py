@@ -5,9 +5,14 @@ page, ``study`` messages are validated (``messages.parse_study``) and rate-limit
 type, and the app's own ``reset`` and ``record`` are refused (the plan sets the task, scene and
 condition, and every episode is recorded). Only the plan's conditions are loaded.
 
+Scoring. Each episode is scored on the plan's task by a tracker of its own from the robot
+interface (``robot.track(task)``: the world's predicates, latched), whatever the participant says
+(the session would judge another task an instruction names). A backend without predicates (a
+real desk) returns None: then the experimenter scores the subtasks on the page (``score``).
+
 Threads. Page requests run on that page's worker (``handle``, under ``self.lock``). The control
-thread calls ``after_tick`` after every tick: it only reads the session, counts, and when an
-episode is over (task complete by the world's predicates, or its time is up) pauses the robot at
+thread calls ``after_tick`` after every tick: it only reads the robot and the session, counts, and
+when an episode is over (task complete, or its time is up) pauses the robot at
 once and hands the rest to the study's own worker thread, which commits the dataset episode and
 writes the log (file writes never run on the control thread). ``snapshot`` (for the state every
 page gets each tick) reads a view rebuilt under the lock at every change, so it never waits for a
@@ -23,10 +28,12 @@ closes mid-episode interrupts it the same way (its frames are committed and mark
 
 from __future__ import annotations
 
+import math
 import re
 import threading
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from lilac.humanstudy.events import EventLog
@@ -58,7 +65,7 @@ class RunningEpisode:
     start_tick: int
     limit_ticks: int
     hz: float
-    manual: bool  # the experimenter scores subtasks (the backend has no predicates)
+    track: Callable[[], dict[str, bool]] | None  # the plan task's predicates; None: the experimenter scores
     subtasks: dict[str, bool] = field(default_factory=lambda: dict.fromkeys(SUBTASKS, False))
     reached: dict[str, int] = field(default_factory=dict)  # subtask -> tick it was first reached
     pending: list[tuple[str, bool, int]] = field(default_factory=list)  # world subtask events to log
@@ -69,6 +76,10 @@ class RunningEpisode:
     utterances: int = 0
     outcome: str | None = None
     _claim: threading.Lock = field(default_factory=threading.Lock)
+
+    @property
+    def manual(self) -> bool:
+        return self.track is None
 
     def claim(self, outcome: str) -> bool:
         """End the episode with ``outcome``; False if something else already ended it."""
@@ -97,7 +108,11 @@ class StudyMode:
             )
         self.media = self.root / "videos"
         self.media.mkdir(exist_ok=True)
+        # The study bounds every episode (a trial is one dataset episode): record mode must not end
+        # one early because input paused, as it does for unattended recording.
+        session.config = replace(session.config, record_idle_seconds=math.inf)
         self.session = session
+        self.manual = session.robot.track(self.plan.config.tasks[0]) is None  # no predicates on this backend
         self.lock = threading.RLock()
         self.worker = ThreadPoolExecutor(1, thread_name_prefix="lilac-study")
         self.pid: str | None = None
@@ -133,7 +148,7 @@ class StudyMode:
             "attempt": p.attempt,
             "blocks": len(self.plan.config.conditions),
             "trials": self.plan.config.trials_per_task,
-            "manual": not self.session.judges_subtasks if step.kind in EPISODE_KINDS else False,
+            "manual": self.manual and step.kind in EPISODE_KINDS,
             **step.as_dict(),
         }
         view.pop("index", None)
@@ -296,9 +311,8 @@ class StudyMode:
         except Exception:
             session.stop_recording()  # nothing was started: record nothing
             raise
-        self.episode = RunningEpisode(
-            step, event["attempt"], session.tick_count, round(step.seconds * hz), hz, manual=not session.judges_subtasks
-        )
+        track = session.robot.track(step.task)  # after the reset: latched from the scene's start
+        self.episode = RunningEpisode(step, event["attempt"], session.tick_count, round(step.seconds * hz), hz, track)
         session.paused = None  # the robot may move from the next tick
 
     def _abort(self, message: dict) -> str | None:
@@ -420,8 +434,10 @@ class StudyMode:
             return
         episode.ticks = session.tick_count - episode.start_tick
         episode.correction_ticks += bool(session.policy.stack)
-        if not episode.manual:
-            for name, done in session.subtasks.items():
+        if episode.track is not None:
+            with session.lock:  # the predicates read the scene: not while a reset moves it
+                now = episode.track()
+            for name, done in now.items():
                 if done and not episode.subtasks.get(name):
                     episode.subtasks[name] = True
                     episode.reached[name] = episode.ticks
