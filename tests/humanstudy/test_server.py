@@ -1,0 +1,90 @@
+"""The study mode behind the real app server: its page, its videos, and the server's guarantees kept."""
+
+import asyncio
+import json
+import urllib.error
+import urllib.request
+
+import pytest
+
+from lilac.app.server import AppConfig, create_app
+from lilac.humanstudy.plan import load_plan
+from lilac.humanstudy.runner import StudyMode
+from lilac.humanstudy.videos import render_missing, video_path
+from lilac.runtime.session import Session
+from tests.app_fixtures import Page, serving
+from tests.humanstudy.conftest import new_study
+
+
+@pytest.fixture(scope="module")
+def served(tiny_dataset, study_policies, robot, tmp_path_factory):
+    root = new_study(tmp_path_factory.mktemp("served") / "study", tiny_dataset)
+    assert render_missing(root, load_plan(root), say=lambda line: None) == [video_path(root, "open-drawer")]
+    assert render_missing(root, load_plan(root), say=lambda line: None) == []  # never twice
+    mode = StudyMode(root, Session(study_policies, robot))
+    app = create_app(mode.session, root, AppConfig(width=160, height=120), mode=mode)
+    with serving(app) as running:
+        yield {**running, "root": root, "mode": mode}
+
+
+def get(url: str) -> tuple[int, bytes, str]:
+    try:
+        with urllib.request.urlopen(url, timeout=10) as response:
+            return response.status, response.read(), response.headers.get("content-type", "")
+    except urllib.error.HTTPError as exc:
+        return exc.code, exc.read(), ""
+
+
+def test_the_study_page_and_its_videos_are_served_behind_the_same_guard(served):
+    status, body, _ = get(served["url"])
+    assert status == 200 and b"/static/study.js" in body and b"/static/app.js" in body
+    assert get(served["url"].split("?")[0])[0] == 403  # the token is still needed
+    base = served["origin"]
+    status, body, kind = get(f"{base}/study-media/open-drawer.mp4")
+    assert status == 200 and kind == "video/mp4" and len(body) > 1000
+    assert get(f"{base}/study-media/..%2Fplan.json")[0] == 404
+    status, body, _ = get(f"{base}/static/study.js")
+    assert status == 200 and b"innerHTML" not in body  # what the server sends is shown as text only
+
+
+def test_study_messages_are_validated_rate_limited_and_only_the_plans_conditions_offered(served):
+    async def scenario():
+        async with Page.open(served) as page:
+            hello = await page.next("hello")
+            assert hello["conditions"] == ["imitation", "lila", "lilac"]  # no teleop in a study
+            state = await page.next("state")
+            assert state["study"]["participant"] is None and state["paused"]
+            await page.send({"type": "study", "action": "join", "participant": "Bob Jones"})
+            reply = await page.next("study")
+            assert "never a name" in reply["error"] and reply["content"]["kind"] == "join"
+            await page.send({"type": "study", "action": "join", "participant": "P01"})
+            reply = await page.next("study")
+            assert reply["participant"] == "P01" and reply["content"]["kind"] == "instructions"
+            assert reply["content"]["blocks"][0]["text"] == "Welcome"
+            for kind in ("reset", "record"):
+                await page.send({"type": kind, **({"on": True} if kind == "record" else {})})
+                assert "plan sets the task" in (await page.next("error"))["message"]
+            await page.send({"type": "say", "text": "open the drawer"})
+            assert "no episode is running" in (await page.next("error"))["message"]
+            await page.send({"type": "study", "action": "answer", "step": 0, "item": "ease", "value": "7"})
+            assert await page.closed()
+            assert "value must be a whole number" in page.ws.close_reason
+
+        async with Page.open(served) as page:
+            state = await page.next("state")
+            assert state["study"]["participant"] == "P01" and state["study"]["step"] == 0  # a new tab: same step
+            for _ in range(40):
+                await page.send({"type": "study", "action": "show"})
+            assert await page.closed()
+            assert "too many messages" in page.ws.close_reason
+
+        async with Page.open(served) as controller, Page.open(served) as watcher:
+            await watcher.next("hello")
+            await watcher.send({"type": "study", "action": "next", "step": 0})
+            assert "watching" in (await watcher.next("error"))["message"]
+            await controller.send({"type": "study", "action": "next", "step": 0})
+            assert (await controller.next("study"))["content"]["kind"] == "description"
+
+    asyncio.run(scenario())
+    log = (served["root"] / "participants" / "P01" / "events.jsonl").read_text().splitlines()
+    assert [json.loads(line)["event"] for line in log] == ["session_start", "step_done"]
