@@ -44,10 +44,10 @@ class StudyServer:
         out = open(self.log, "ab")  # noqa: SIM115  (the child's, closed with it)
         self.proc = subprocess.Popen(self.command, stdout=out, stderr=subprocess.STDOUT, env=os.environ.copy())
         out.close()
-        deadline = time.time() + 120
+        deadline = time.time() + 300  # a loaded 2-core machine has taken 2 minutes
         while self.url not in self.log.read_text(errors="replace"):
             assert self.proc.poll() is None, f"the server exited: {self.log.read_text()[-2000:]}"
-            assert time.time() < deadline, "the server printed no URL in 2 minutes"
+            assert time.time() < deadline, "the server printed no URL in 5 minutes"
             time.sleep(0.2)
         self.log.write_text("")  # the next start waits for its own URL line
 
