@@ -76,7 +76,7 @@ def events(root: Path) -> list[dict]:
     return [json.loads(line) for line in lines]
 
 
-@pytest.mark.slow  # two server start-ups (torch, the encoder, the policies): about a minute
+@pytest.mark.slow  # two server start-ups (torch, the encoder, the policies): one to two minutes
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
 def test_a_participant_in_chromium_through_a_killed_and_restarted_server(tiny_dataset, tiny_runs, encoder, tmp_path):
     from playwright.sync_api import sync_playwright
@@ -167,11 +167,18 @@ def test_a_participant_in_chromium_through_a_killed_and_restarted_server(tiny_da
     assert len(interrupted) == 1 and interrupted[0]["step"] == killed[0]
     assert sum(e["event"] == "session_start" and e.get("resumed", False) for e in records) == 1
     assert sum(e["event"] == "video_ended" for e in records) == 1
-    ends = [e for e in records if e["event"] == "episode_end" and e["outcome"] != "interrupted"]
-    assert [e["dataset_episode"] for e in ends] == list(range(6))  # 3 practices and 3 trials, each recorded
-    surveys = [e for e in records if e["event"] == "survey_submitted"]
-    assert len(surveys) == 3
-    assert any(e["event"] == "utterance" for e in records)
+    ends = {
+        (e["step"], e["attempt"]): e for e in records if e["event"] == "episode_end" and e["outcome"] != "interrupted"
+    }
+    said = [e for e in records if e["event"] == "utterance" and e["accepted"]]
+    assert [e["text"] for e in said if e["act"] == "instruction"] == [instruction] * 7  # each episode, the cut one too
+    # Every episode is a dataset episode from its instruction on, numbered in order; a loaded machine may
+    # deliver the instruction on a 1 s practice's last tick, leaving it nothing to record.
+    instructed = {(e["step"], e["attempt"]): e["tick"] for e in reversed(said)}
+    numbered = [end["dataset_episode"] for end in ends.values() if end["dataset_episode"] is not None]
+    assert len(ends) == 6 and numbered == list(range(len(numbered))) and numbered
+    assert all(instructed[k] >= end["ticks"] for k, end in ends.items() if end["dataset_episode"] is None)
+    assert len([e for e in records if e["event"] == "survey_submitted"]) == 3
     report = validate_study(root)
     assert report["ok"], report["problems"]
     assert report["participants"]["P01"]["finished"]
