@@ -72,6 +72,8 @@ def test_study_messages_are_validated_rate_limited_and_only_the_plans_conditions
 
         async with Page.open(served) as page:
             state = await page.next("state")
+            while state["study"]["participant"] is None:  # a loaded loop's first state may predate the join
+                state = await page.next("state")
             assert state["study"]["participant"] == "P01" and state["study"]["step"] == 0  # a new tab: same step
             for _ in range(40):
                 await page.send({"type": "study", "action": "show"})
