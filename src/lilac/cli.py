@@ -15,6 +15,7 @@ import tyro
 
 from lilac.commands import app as app_commands
 from lilac.commands import data as data_commands
+from lilac.commands import human_study as human_study_commands
 from lilac.commands import language as language_commands
 from lilac.commands import robot as robot_commands
 from lilac.commands import study as study_commands
@@ -42,6 +43,10 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("language", "transcribe"): (language_commands.TranscribeArgs, language_commands.run_transcribe),
     ("robot", "check"): (robot_commands.CheckArgs, robot_commands.check),
     ("robot", "register"): (robot_commands.RegisterArgs, robot_commands.register),
+    ("human-study", "plan"): (human_study_commands.PlanArgs, human_study_commands.run_plan),
+    ("human-study", "serve"): (human_study_commands.ServeArgs, human_study_commands.run_serve),
+    ("human-study", "validate"): (human_study_commands.ValidateArgs, human_study_commands.run_validate),
+    ("human-study", "analyze"): (human_study_commands.AnalyzeArgs, human_study_commands.run_analyze),
 }
 
 
@@ -81,7 +86,7 @@ def _usage(group: str | None = None) -> str:
     for key, (args_type, _) in COMMANDS.items():
         if group is None or key[0] == group:
             summary = (args_type.__doc__ or "").strip().splitlines()[0]
-            lines.append(f"  lilac {' '.join(key):<20} {summary}")
+            lines.append(f"  lilac {' '.join(key):<22} {summary}")
     return "\n".join(lines)
 
 

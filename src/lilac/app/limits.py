@@ -25,6 +25,7 @@ MESSAGE_RATES = {
     "reset": (2.0, 6),
     "record": (1.0, 4),
     "speech": (2.0, 8),  # push-to-talk clips; a page sends one per key press (extra ones get "busy")
+    "study": (5.0, 20),  # the human study's page: a click per step, a survey's answers
 }
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 
 MAX_TEXT = 12_000  # characters; the language layer refuses anything over 200 with a reason
 MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON escapes them
@@ -45,8 +46,10 @@ def _fields(message: dict, allowed: set[str]) -> None:
         raise MessageError(f"unexpected field {sorted(extra)[0]!r} in a {message['type']} message")
 
 
-def parse(raw: str | bytes) -> dict:
-    """The validated message, with defaults filled in."""
+def parse(raw: str | bytes, extra: dict[str, Callable[[dict], dict]] | None = None) -> dict:
+    """The validated message, with defaults filled in. A binary message is a push-to-talk clip.
+    ``extra``: type -> validator of the message types a mode of the app adds (the human study's
+    ``study``), held to the same rules."""
     if isinstance(raw, bytes | bytearray):
         if len(raw) > MAX_AUDIO_BYTES:
             raise MessageError(f"a speech clip over {MAX_AUDIO_BYTES} bytes")
@@ -64,6 +67,8 @@ def parse(raw: str | bytes) -> dict:
     if not isinstance(message, dict) or not isinstance(message.get("type"), str):
         raise MessageError("a message is a JSON object with a string 'type'")
     kind = message["type"]
+    if extra and kind in extra:
+        return extra[kind](message)
     if kind == "input":
         _fields(message, {"z", "seq"})
         z = message.get("z")
