@@ -1,7 +1,9 @@
 """The simulated operator: a person who knows the task, holds a 2-axis stick and may speak.
 
 It knows what it wants: from the current simulator state, the task's scripted expert says which
-end-effector motion and gripper command come next (a*). It does not see inside the model; like a
+end-effector motion and gripper command come next (a*), but as a person wants it: heading
+straight for the object and correcting sideways on the way down (``ExpertConfig.approach_cone``),
+not waiting on the demonstrator's approach line. It does not see inside the model; like a
 person watching the arrows the app draws, it sees what each stick direction does (the bases B)
 and steers with z = B^T a*, scaled into the stick's unit disc. Its hand is imperfect in
 configurable ways: reaction lag, Gaussian noise, a deadband, occasional overshoot, and a delay
@@ -49,6 +51,8 @@ class OperatorConfig:
     """Ticks the expert must keep calling for the gripper before the button is pressed."""
     grasp_tolerance: float = 0.01
     """How close (metres) to the grasp pose the operator is content to close the hand."""
+    approach_cone: float = 0.5
+    """Heading for an object, sideways offset (m) it corrects on the way per metre still to descend."""
     # --- speaking (LILAC only)
     fit_threshold: float = 0.75
     """The current space "cannot do it" when cos(a*, B B^T a*) is below this..."""
@@ -123,6 +127,7 @@ class SimulatedOperator:
             speed_range=(1.0, 1.0),
             position_tolerance=config.grasp_tolerance,
             angle_tolerance=max(ExpertConfig().angle_tolerance, 10 * config.grasp_tolerance),
+            approach_cone=config.approach_cone,
         )
         self.expert = make_expert(task, seed=seed, config=expert_config)
         self._wanted: deque[np.ndarray] = deque(maxlen=config.lag_ticks + 1)

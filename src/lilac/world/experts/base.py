@@ -27,6 +27,10 @@ class ExpertConfig:
     noise_smoothing: float = 0.8  # AR(1) coefficient of that noise (0 = white)
     position_tolerance: float = 0.004  # "at the pose" for grasping
     angle_tolerance: float = 0.06  # radians, "at the orientation" for grasping
+    # Lateral offset from the approach line allowed per metre still to go along it. 0: the
+    # demonstrator's way, down the line only (off it, back to the point above). A person heading
+    # for an object uses a cone: it descends and corrects sideways at once (the study's operator).
+    approach_cone: float = 0.0
 
 
 class Expert:
@@ -121,7 +125,7 @@ class Expert:
         lateral = np.linalg.norm((tcp - pos) + approach * along)
         aligned = np.linalg.norm(rotvec_between(tcp_rot, rot)) < 3 * self.config.angle_tolerance
         # Hysteresis: once on the approach line, a little drift does not send the hand back up.
-        max_lateral = 0.02 if self.phase in ("approach", "close") else 0.012
+        max_lateral = max(0.02 if self.phase in ("approach", "close") else 0.012, self.config.approach_cone * along)
         if lateral < max_lateral and aligned and -0.01 < along < clearance + 0.02:
             self.phase = "approach"
             slow = float(np.clip(along / 0.05, 0.25, 1.0))
