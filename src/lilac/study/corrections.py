@@ -6,6 +6,11 @@ normalised action space; the operator says the one most aligned with the residua
 the motion it wants that the current control space cannot produce. The words are always a
 held-out paraphrase (``utterances.HELD_OUT``), never a phrasing the models were trained on;
 when one is misunderstood the operator tries the next.
+
+A referent's direction is what a person means by "towards the bin" on a desk: the horizontal
+direction from the hand to the object itself. It is not the point the data generator steered its
+correction demonstrations to (``Referent.offset``, e.g. 22 cm above the bin's origin): the person
+does not know how the corrections were demonstrated.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from lilac.world.sim import DeskSim
 
 MIN_ALIGNMENT = 0.35  # below this cosine no candidate explains the residual: say nothing
 HEADING = 0.8  # a referent is named only when the wanted motion points at it this closely (cosine)
-NEAR_REFERENT = 0.03  # metres: already at a referent, "towards it" means nothing
+NEAR_REFERENT = 0.03  # metres: already over a referent, "towards it" means nothing
 
 
 @dataclass(frozen=True)
@@ -41,42 +46,60 @@ _DIRECTIONAL = _phrasings("directional")
 _REFERENTIAL = _phrasings("referential")
 
 
+def referent_direction(sim: DeskSim, target: str, scale: np.ndarray) -> np.ndarray | None:
+    """Unit direction (normalised units) from the hand towards ``target`` over the desk; None when above it."""
+    offset = sim.position(target)[:2] - sim.tcp_pose()[0][:2]
+    if np.linalg.norm(offset) < NEAR_REFERENT:
+        return None
+    direction = np.concatenate([offset / scale[:2], np.zeros(4)])
+    return direction / np.linalg.norm(direction)
+
+
+def primitive_direction(name: str) -> np.ndarray:
+    primitive = next(p for p in PRIMITIVES if p.name == name)
+    direction = np.zeros(6)
+    direction[primitive.axis] = primitive.sign
+    return direction
+
+
+def direction(sim: DeskSim, candidate: Candidate, scale: np.ndarray) -> np.ndarray | None:
+    """Where ``candidate`` moves the hand now, as the operator understands it (None: nowhere left to go)."""
+    if candidate.kind == "directional":
+        return primitive_direction(candidate.meaning)
+    return referent_direction(sim, next(r.target for r in REFERENTS if r.name == candidate.meaning), scale)
+
+
 def candidates(sim: DeskSim, scale: np.ndarray) -> list[tuple[Candidate, np.ndarray]]:
     """Every correction the operator could say here, with its unit direction in normalised units."""
     out = []
     for primitive in PRIMITIVES:
         if primitive.name in _DIRECTIONAL:
-            direction = np.zeros(6)
-            direction[primitive.axis] = primitive.sign
             phrasing = _DIRECTIONAL[primitive.name]
-            out.append((Candidate(primitive.name, "directional", phrasing, opposite(primitive.name)), direction))
-    tcp = sim.tcp_pose()[0]
+            candidate = Candidate(primitive.name, "directional", phrasing, opposite(primitive.name))
+            out.append((candidate, primitive_direction(primitive.name)))
     for referent in REFERENTS:
         if referent.name not in _REFERENTIAL:
             continue
-        offset = sim.position(referent.target) + np.asarray(referent.offset) - tcp
-        if np.linalg.norm(offset) < NEAR_REFERENT:
-            continue
-        direction = np.concatenate([offset / scale[:3], np.zeros(3)])
-        direction /= np.linalg.norm(direction)
-        out.append((Candidate(referent.name, "referential", _REFERENTIAL[referent.name]), direction))
+        heading = referent_direction(sim, referent.target, scale)
+        if heading is not None:
+            out.append((Candidate(referent.name, "referential", _REFERENTIAL[referent.name]), heading))
     return out
 
 
 def choose(sim: DeskSim, residual: np.ndarray, want: np.ndarray, scale: np.ndarray) -> Candidate | None:
     """The candidate most aligned with ``residual``, or None if none is close (normalised units).
 
-    A referent is a candidate only when it is where the operator is going (``want`` points at
-    it): a person says "towards the bin" about the bin they are heading for, not about whatever
-    happens to lie in the direction of the missing motion.
+    A referent is a candidate only when it is where the operator is going over the desk (the
+    horizontal part of ``want`` points at it): a person says "towards the bin" about the bin they
+    are heading for, not about whatever happens to lie in the direction of the missing motion.
     """
-    norm, heading = float(np.linalg.norm(residual)), float(np.linalg.norm(want))
-    if norm < 1e-9 or heading < 1e-9:
+    norm, heading = float(np.linalg.norm(residual)), float(np.linalg.norm(want[:2]))
+    if norm < 1e-9:
         return None
     scored = [
         (float(direction @ residual) / norm, c)
         for c, direction in candidates(sim, scale)
-        if c.kind == "directional" or float(direction @ want) / heading >= HEADING
+        if c.kind == "directional" or (heading > 1e-9 and float(direction @ want) / heading >= HEADING)
     ]
     score, best = max(scored, key=lambda pair: pair[0])
     return best if score >= MIN_ALIGNMENT else None

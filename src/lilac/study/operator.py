@@ -3,18 +3,20 @@
 It knows what it wants: from the current simulator state, the task's scripted expert says which
 end-effector motion and gripper command come next (a*), but as a person wants it: heading
 straight for the object and correcting sideways on the way down (``ExpertConfig.approach_cone``),
-not waiting on the demonstrator's approach line. It does not see inside the model; like a
-person watching the arrows the app draws, it sees what each stick direction does (the bases B)
-and steers with z = B^T a*, scaled into the stick's unit disc. Its hand is imperfect in
-configurable ways: reaction lag, Gaussian noise, a deadband, occasional overshoot, and a delay
-before it presses the gripper button.
+not waiting on the demonstrator's approach line. It does not see inside the model; like a person
+watching the arrows the app draws, it sees what each stick direction of the space in force does
+(the bases B) and steers with z = B^T a*, scaled into the stick's unit disc. Its hand is
+imperfect in configurable ways: reaction lag, Gaussian noise, a deadband, occasional overshoot,
+and a delay before it presses the gripper button.
 
-When it may speak (LILAC), it watches how well the current space serves it, the fit
+When it may speak (LILAC), it watches how well the space in force serves it, the fit
 cos(a*, B B^T a*). When the fit stays low, or the hand stops making progress, it picks the
 correction that best explains what the space is missing (``corrections.choose``) and says a
-held-out paraphrase of it; when the instruction's own space serves again it pops. If the
-correction was understood as the opposite direction it says "no, the other way"; if it was
-understood as something else it says "undo that". A budget caps what it says per episode.
+held-out paraphrase of it. It pops (the button) when the correction has done its job, that is
+when it no longer wants the motion it asked for, or when the hand is stuck with it; it never
+looks at a space that is not in force. If the correction was understood as the opposite direction
+it says "no, the other way"; if it was understood as something else it says "undo that". A budget
+caps what it says per episode; the pop button is free.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lilac.study.corrections import Candidate, choose
+from lilac.study.corrections import Candidate, choose, direction
 from lilac.world.experts import ExpertConfig, make_expert
 from lilac.world.sim import DeskSim
 
@@ -57,21 +59,22 @@ class OperatorConfig:
     fit_threshold: float = 0.75
     """The current space "cannot do it" when cos(a*, B B^T a*) is below this..."""
     patience_ticks: int = 5
-    """...for this many ticks in a row; also the ticks a base space must serve before a pop."""
-    pop_margin: float = 0.1
-    """The instruction's space must fit at least fit_threshold + this before the operator pops."""
+    """...for this many ticks in a row; also how long the motion a correction asked for must be
+    unwanted before the operator pops it."""
     stall_ticks: int = 20
-    """No progress: the hand moved less than ``stall_distance`` over this many ticks..."""
+    """No progress: the hand moved less than ``stall_distance`` over this many ticks (then the
+    operator corrects, or pops a correction that got it stuck)..."""
     stall_distance: float = 0.01
     """...while the expert wanted it to move (metres)."""
     min_motion: float = 0.15
-    """a* shorter than this (normalised units) is "hold still": nothing to judge a fit by."""
+    """a* shorter than this (normalised units) is "hold still": nothing to judge a fit by; a
+    correction is done when a* moves less than this along it."""
     speak_ticks: int = 8
     """Ticks from deciding to correct to the words arriving (typing or saying them); the robot runs on."""
     cooldown_ticks: int = 15
     """After a correction or pop, ticks before the next decision, so the new space gets a try."""
     max_corrections: int = 8
-    """Budget: utterances (corrections, undo, the other way) per episode."""
+    """Budget: utterances (corrections, undo, the other way) per episode; pops are free."""
 
 
 PRESETS: dict[str, OperatorConfig] = {
@@ -133,7 +136,7 @@ class SimulatedOperator:
         self._wanted: deque[np.ndarray] = deque(maxlen=config.lag_ticks + 1)
         self._button = (0, 0)  # (gripper command the expert keeps calling for, for how many ticks)
         self._overshoot = 0
-        self._low_fit = self._base_ok = self._cooldown = 0
+        self._low_fit = self._done = self._cooldown = 0
         self._pending: tuple[int, Candidate] | None = None  # (tick the words arrive, what they mean)
         self._intent: Candidate | None = None  # the correction on the stack, as the operator meant it
         self._attempts: dict[str, int] = {}  # misunderstandings so far, per meaning
@@ -214,32 +217,36 @@ class SimulatedOperator:
         if self._cooldown > 0:
             self._cooldown -= 1
             return []
-        moving = float(np.linalg.norm(want)) >= c.min_motion
-        if not moving:
-            self._low_fit = self._base_ok = 0
+        if float(np.linalg.norm(want)) < c.min_motion:
+            self._low_fit = self._done = 0
             return []
         self._low_fit = self._low_fit + 1 if self.fit < c.fit_threshold else 0
-        if policy.stack:
-            base_fit = fit(want, policy.bases(state, policy.instruction))
-            self._base_ok = self._base_ok + 1 if base_fit >= c.fit_threshold + c.pop_margin else 0
-            if self._base_ok >= c.patience_ticks:
-                return self._pop(policy)
         stalled = len(self._path) == self._path.maxlen and (
             float(np.linalg.norm(self._path[-1] - self._path[0])) < c.stall_distance
         )
+        if policy.stack:
+            # What a person sees of a correction: does the hand still need what it asked for, and
+            # is the hand getting anywhere with it? Not how the instruction's space would do.
+            along = direction(sim, self._intent, policy.action_scale) if self._intent else None
+            wanted = along is not None and float(along @ want) >= c.min_motion
+            self._done = 0 if wanted else self._done + 1
+            if self._done >= c.patience_ticks or stalled:
+                self._path.clear()
+                return self._pop(policy)
+            return []
         if (self._low_fit >= c.patience_ticks or stalled) and self.spoken < c.max_corrections:
             residual = want if stalled else want - bases @ (bases.T @ want)
             candidate = choose(sim, residual, want, policy.action_scale)
             self._low_fit = 0
             self._path.clear()
-            if candidate is not None and candidate != self._intent:
+            if candidate is not None:
                 self._pending = (self.tick + c.speak_ticks, candidate)
         return []
 
     def _pop(self, policy) -> list[str]:
         """The pop button: back to the instruction's space (the operator keeps one correction at a time)."""
         policy.restart()
-        self._intent, self._base_ok, self._low_fit = None, 0, 0
+        self._intent, self._done, self._low_fit = None, 0, 0
         self._cooldown = self.config.cooldown_ticks
         return [POP]
 
