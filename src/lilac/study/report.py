@@ -10,6 +10,10 @@ from lilac.world.tasks import SUBTASKS
 POOLED = "all"  # the pooled row of every table: all tasks together
 
 
+def _mean(values: list[float]) -> float | None:
+    return round(float(np.mean(values)), 4) if values else None
+
+
 def _summary(records: list[dict], max_seconds: float) -> dict:
     n = len(records)
     out: dict = {}
@@ -24,6 +28,14 @@ def _summary(records: list[dict], max_seconds: float) -> dict:
     out["misunderstood_per_episode"] = round(float(np.mean([r["misunderstood"] for r in records])), 3) if n else 0.0
     ticks = sum(r["steps"] for r in records)
     out["correction_time_fraction"] = round(sum(r["correction_ticks"] for r in records) / max(ticks, 1), 4)
+    # Pooled, a few long failed episodes stuck in a correction outweigh many short ones: per episode too.
+    per_episode = [r["correction_ticks"] / max(r["steps"], 1) for r in records]
+    out["correction_time_per_episode"] = {
+        "median": round(float(np.median(per_episode)), 4) if n else 0.0,
+        "mean": round(float(np.mean(per_episode)), 4) if n else 0.0,
+        "completed_mean": _mean([f for f, r in zip(per_episode, records, strict=True) if r["subtasks"]["complete"]]),
+        "failed_mean": _mean([f for f, r in zip(per_episode, records, strict=True) if not r["subtasks"]["complete"]]),
+    }
     out["safety_clips_per_episode"] = round(float(np.mean([r["safety_clips"] for r in records])), 2) if n else 0.0
     kinds = sorted({k for r in records for k in r["safety_by_kind"]})
     out["safety_clips_by_kind"] = {k: round(sum(r["safety_by_kind"].get(k, 0) for r in records) / n, 2) for k in kinds}
@@ -94,8 +106,9 @@ def results(records: list[dict], names: list[str], tasks: list[str], config: dic
 
 def markdown(result: dict) -> str:
     """The results table (success rates per task and condition), then the paired tests."""
-    lines = ["| task | condition | " + " | ".join(SUBTASKS) + " | n | s to complete | corrections | in correction |"]
-    lines.append("|" + "---|" * (len(SUBTASKS) + 6))
+    header = " | n | s to complete | corrections | in correction | per episode (median) |"
+    lines = ["| task | condition | " + " | ".join(SUBTASKS) + header]
+    lines.append("|" + "---|" * (len(SUBTASKS) + 7))
     tasks = [*next(iter(result["conditions"].values())), POOLED]
     for task in tasks:
         for name, per_task in result["conditions"].items():
@@ -104,7 +117,8 @@ def markdown(result: dict) -> str:
             seconds = "-" if row["seconds_to_complete"] is None else f"{row['seconds_to_complete']:.1f}"
             lines.append(
                 f"| {task} | {name} | {rates} | {row['episodes']} | {seconds} | "
-                f"{row['corrections_per_episode']:.1f} | {100 * row['correction_time_fraction']:.0f}% |"
+                f"{row['corrections_per_episode']:.1f} | {100 * row['correction_time_fraction']:.0f}% | "
+                f"{100 * row['correction_time_per_episode']['median']:.0f}% |"
             )
     lines += ["", "| a | b | measure | a only | b only | p | p (Holm) |", "|---|---|---|---|---|---|---|"]
     for t in result["tests"]:
