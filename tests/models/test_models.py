@@ -75,3 +75,14 @@ def test_bad_configs_are_refused():
         ModelConfig(kind="gpt")
     with pytest.raises(ValueError, match="latent_dim"):
         ModelConfig(latent_dim=7)
+
+
+
+def test_imitation_pools_the_history_apart_from_language():
+    torch.manual_seed(2)
+    model = ImitationPolicy(ModelConfig(kind="imitation")).eval()
+    history, valid, language = torch.randn(3, 10, 56), torch.ones(3, 10, dtype=torch.bool), torch.randn(3, 384)
+    action, logits = model(history, valid, language)
+    again = model.decode(model.pool(history, valid), *model.film(language))
+    torch.testing.assert_close(action, again[0])
+    torch.testing.assert_close(logits, again[1])

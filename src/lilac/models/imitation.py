@@ -42,11 +42,17 @@ class ImitationPolicy(nn.Module):
 
     def forward(self, history: torch.Tensor, valid: torch.Tensor, language: torch.Tensor):
         """history (B, T, S), valid (B, T) bool, language (B, L) -> (action (B, 6), gripper logits (B, 3))."""
+        return self.decode(self.pool(history, valid), *self.film(language))
+
+    def pool(self, history: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+        """The language-free part: history (B, T, S) -> the pooled history (B, m)."""
         b, t, s = history.shape
         h = self.state_encoder(history.reshape(b * t, s)).reshape(b, t, -1) + self.positions[:t]
         h = self.transformer(h, src_key_padding_mask=~valid)
         weights = valid.unsqueeze(-1).to(h.dtype)
-        pooled = (h * weights).sum(1) / weights.sum(1).clamp(min=1.0)
-        gamma, beta = self.film(language)
+        return (h * weights).sum(1) / weights.sum(1).clamp(min=1.0)
+
+    def decode(self, pooled: torch.Tensor, gamma: torch.Tensor, beta: torch.Tensor):
+        """FiLM the pooled history with language (gamma, beta), then the head: (action, gripper logits)."""
         out = self.head(gamma * pooled + beta)
         return out[:, : self.config.action_dim], out[:, self.config.action_dim :]

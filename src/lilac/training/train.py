@@ -40,6 +40,8 @@ class TrainConfig:
     """Joystick axes (latent models)."""
     labeler: Literal["offline", "manual", "llm"] = "offline"
     """Who labels alpha for each exemplar: offline, manual (the dataset's true kinds) or llm."""
+    threads: int = 1
+    """Torch threads. These models are small: a second thread mostly waits on the first (on shared cores, 20x slower)."""
 
 
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
@@ -54,8 +56,12 @@ def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def _imitation_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
-    history, valid, language, action, gripper = batch
-    pred, logits = model(history, valid, language)
+    # The history is pooled once per distinct frame (a demo frame is paired with several
+    # instructions), and FiLM once per distinct utterance; both are then gathered per sample.
+    (history, frame), (table, utt), action, gripper = batch
+    gamma, beta = model.film(table)
+    pooled = model.pool(history, torch.ones(history.shape[:2], dtype=torch.bool))
+    pred, logits = model.decode(pooled[frame], gamma[utt], beta[utt])
     loss = ((pred - action) ** 2).sum(-1).mean() + nn.functional.cross_entropy(logits, gripper)
     return loss, nn.functional.cosine_similarity(pred, action, dim=-1, eps=1e-8)
 
@@ -67,6 +73,7 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
 
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
+    torch.set_num_threads(config.threads)
     start = time.perf_counter()
     data = load(data_dir)
     if not data.episodes:
@@ -107,9 +114,8 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
     def batch_of(idx: torch.Tensor):
         utt = tensors["utt"][idx]
         if config.model == "imitation":
-            hist = tensors["history"][idx]
-            valid = torch.ones_like(hist, dtype=torch.bool)
-            return frames[hist], valid, lang[utt], tensors["action"][idx], tensors["gripper"][idx]
+            hist, frame = torch.unique(tensors["history"][idx], dim=0, return_inverse=True)
+            return (frames[hist], frame), (lang, utt), tensors["action"][idx], tensors["gripper"][idx]
         return tensors["state"][idx], (lang, utt), alpha_table[utt], tensors["action"][idx]
 
     from lilac.models.imitation import ImitationPolicy
@@ -129,6 +135,9 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
     for epoch in tqdm(range(config.epochs), desc=f"train {config.model}", unit="epoch", disable=not progress):
         model.train()
         order = train_idx[torch.randperm(len(train_idx), generator=generator)]
+        if config.model == "imitation":  # a frame's pairs side by side, so a batch pools each frame once
+            key = torch.rand(len(frames), generator=generator)[tensors["history"][order, -1]]
+            order = order[torch.sort(key, stable=True).indices]
         losses = []
         for i in range(0, len(order), config.batch_size):
             loss, _ = loss_fn(model, batch_of(order[i : i + config.batch_size]))
