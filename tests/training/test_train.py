@@ -30,7 +30,8 @@ def test_lilac_overfits_a_tiny_dataset(tiny_dataset, encoder, tmp_path):
     )
     epochs = [json.loads(line) for line in (tmp_path / "r" / "metrics.jsonl").read_text().splitlines()]
     assert epochs[-1]["train_loss"] < 0.2 * epochs[0]["train_loss"]
-    assert summary["best_epoch"] > 10
+    # Validation holds out a demo of a task that has only one: it improves, then overfitting sets in.
+    assert summary["val_loss"] < 0.7 * epochs[0]["val_loss"] and summary["best_epoch"] > 0
 
 
 def test_training_is_deterministic_by_seed(tiny_dataset, encoder, tmp_path):
@@ -49,3 +50,20 @@ def test_imitation_and_lila_train(tiny_dataset, encoder, tmp_path):
             progress=False,
         )
         assert summary["model"] == kind and np.isfinite(summary["val_loss"])
+
+
+def test_validation_is_stratified_demonstrations_included(tiny_dataset):
+    from lilac.data.dataset import load
+    from lilac.training.samples import split_episodes
+
+    data = load(tiny_dataset)
+    rows = {row["episode_index"]: row for row in data.episodes}
+    for seed in range(6):
+        train_eps, val = split_episodes(data, 4, seed)
+        assert len(val) == 4 and not train_eps & val and train_eps | val == set(rows)
+        demos = [rows[i] for i in val if rows[i]["source"] == "demo"]
+        corrections = [rows[i] for i in val if rows[i]["source"] == "correction"]
+        assert demos and corrections  # model selection sees both kinds of training sample
+        tasks = [json.loads(r["origin"])["task"] for r in demos]
+        assert len(set(tasks)) == len(tasks)  # spread over tasks before any repeats
+        assert split_episodes(data, 4, seed) == (train_eps, val)

@@ -12,6 +12,7 @@ what the original released). The gripper command becomes a class: 0 none, 1 clos
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,10 +81,54 @@ def build_samples(data: Dataset, utterance_index: dict[str, int], history: int) 
     )
 
 
+def _stratum(data: Dataset, row: dict) -> tuple[str, str]:
+    """(class, stratum) of an episode: demonstrations (and recordings) by task, corrections by kind."""
+    if row["source"] == "correction":
+        events = data.events(row)
+        return "correction", events[0]["kind"] if events else "correction"
+    origin = json.loads(row["origin"]) if row.get("origin") else {}
+    return "demonstration", str((origin or {}).get("task") or row["task"])
+
+
+def _allocate(n: int, weights: dict[str, float]) -> dict[str, int]:
+    """Split n between classes in proportion to their weights, each class at least one (largest remainder)."""
+    names = sorted(weights)
+    if n < len(names):  # too few to give every class one: the heaviest classes get them
+        return {k: int(k in sorted(names, key=lambda k: -weights[k])[:n]) for k in names}
+    total = sum(weights.values())
+    share = {k: 1 + (n - len(names)) * weights[k] / total for k in names}
+    out = {k: int(share[k]) for k in names}
+    for k in sorted(names, key=lambda k: out[k] - share[k])[: n - sum(out.values())]:
+        out[k] += 1
+    return out
+
+
 def split_episodes(data: Dataset, n_val: int, seed: int) -> tuple[set[int], set[int]]:
-    """Hold out ``n_val`` whole episodes (language, trajectory pairs) for validation."""
+    """Hold out ``n_val`` whole episodes (language, trajectory pairs) for validation, stratified.
+
+    Model selection should see what training optimises: the validation episodes are split between
+    demonstrations and corrections in proportion to the training samples each contributes (a demo
+    frame counts once per paired instruction), at least one of each; within each, they are spread
+    over tasks (demonstrations) or kinds (corrections) before any stratum gives a second one.
+    """
     indices = [row["episode_index"] for row in data.episodes]
     if len(indices) <= n_val:
         raise ValueError(f"the dataset has {len(indices)} episodes; need more than --val-episodes {n_val}")
-    val = set(np.random.default_rng(seed).choice(indices, size=n_val, replace=False).tolist())
+    rng = np.random.default_rng(seed)
+    strata: dict[str, dict[str, list[int]]] = {}
+    weights: dict[str, float] = {}
+    for row in data.episodes:
+        kind, stratum = _stratum(data, row)
+        strata.setdefault(kind, {}).setdefault(stratum, []).append(row["episode_index"])
+        pairs = len(row["instructions"]) if row["source"] == "demo" else 1
+        weights[kind] = weights.get(kind, 0.0) + row["length"] * pairs
+    val: set[int] = set()
+    for kind, count in _allocate(n_val, weights).items():
+        pools = {name: list(rng.permutation(eps)) for name, eps in sorted(strata[kind].items())}
+        order = [sorted(pools)[i] for i in rng.permutation(len(pools))]
+        while count > 0 and any(pools.values()):
+            for name in order:
+                if count > 0 and pools[name]:
+                    val.add(int(pools[name].pop()))
+                    count -= 1
     return set(indices) - val, val
