@@ -78,6 +78,21 @@ def test_bad_configs_are_refused():
 
 
 
+def test_a_correction_space_holds_its_second_axis_still():
+    model = LatentActionModel(ModelConfig(kind="lilac", correction_axes=1)).eval()
+    state, language, z = _inputs()
+    correction = torch.arange(16) % 2 == 0
+    gamma, beta = model.film(language)
+    h, zc, mask = model.encode(state, gamma, beta, torch.ones(16), torch.randn(16, 6), correction)
+    basis = model.bases(h, mask)
+    assert (basis[correction, :, 1] == 0).all() and (zc[correction, 1] == 0).all()
+    torch.testing.assert_close(basis[~correction].transpose(1, 2) @ basis[~correction], torch.eye(2).expand(8, 2, 2))
+    moved = model(state, language, torch.ones(16), torch.tensor([[0.0, 1.0]]).expand(16, 2), correction)
+    assert moved[correction].abs().max() == 0 and moved[~correction].norm(dim=1).min() > 0
+    paper = LatentActionModel(ModelConfig(kind="lilac"))
+    assert paper.axes_mask(correction) is None
+
+
 def test_imitation_pools_the_history_apart_from_language():
     torch.manual_seed(2)
     model = ImitationPolicy(ModelConfig(kind="imitation")).eval()

@@ -18,9 +18,15 @@ class ModelConfig:
     history: int = 10  # imitation only: 1 s of states at 10 Hz
     heads: int = 4  # imitation only: attention heads of its 2-layer Transformer
     gripper_classes: int = 3  # imitation only: none / close / open
+    # Latent models: stick axes that move the hand while a correction is in force. Its
+    # demonstrations move in one direction, which constrains one column of the space and leaves
+    # the other arbitrary; 1 keeps that one and holds the other still. None: every axis (the paper).
+    correction_axes: int | None = None
 
     def __post_init__(self):
         if self.kind not in MODEL_KINDS:
             raise ValueError(f"model kind must be one of {MODEL_KINDS}, got {self.kind!r}")
         if not 1 <= self.latent_dim <= self.action_dim:
             raise ValueError(f"latent_dim must be in 1..{self.action_dim}, got {self.latent_dim}")
+        if self.correction_axes is not None and not 1 <= self.correction_axes <= self.latent_dim:
+            raise ValueError(f"correction_axes must be in 1..{self.latent_dim} or None, got {self.correction_axes}")

@@ -10,6 +10,9 @@
 Training is a conditional autoencoder: ``Compress(h_fused, a) -> z`` (used only in training) and
 the loss ``||a - B Compress(h_fused, a)||^2``. Because ``a = B z`` is linear in z, z = 0 gives
 a = 0 exactly, so LILA's extra zero-action loss term is not needed.
+
+With ``correction_axes`` set, a correction's space keeps only its first ``correction_axes``
+columns (the others are zero: those stick axes hold still), in training and at run time alike.
 """
 
 from __future__ import annotations
@@ -42,24 +45,42 @@ class LatentActionModel(nn.Module):
             h = a * h + (1 - a) * self.bias
         return gamma * h + beta
 
-    def bases(self, h_fused: torch.Tensor) -> torch.Tensor:
+    def axes_mask(self, correction: torch.Tensor) -> torch.Tensor | None:
+        """(B, d): 1 for a stick axis that moves the hand, 0 for one a correction holds still (or None)."""
         c = self.config
-        return gram_schmidt(self.projection(h_fused).reshape(-1, c.action_dim, c.latent_dim))
+        if c.correction_axes is None:
+            return None
+        live = torch.where(correction.reshape(-1, 1).bool(), c.correction_axes, c.latent_dim)
+        return (torch.arange(c.latent_dim) < live).float()
 
-    def forward(self, state, language, alpha, z) -> torch.Tensor:
-        """a = B z for a batch of (state, exemplar embedding, alpha, z)."""
+    def bases(self, h_fused: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        c = self.config
+        basis = gram_schmidt(self.projection(h_fused).reshape(-1, c.action_dim, c.latent_dim))
+        return basis if mask is None else basis * mask.unsqueeze(1)
+
+    def forward(self, state, language, alpha, z, correction=None) -> torch.Tensor:
+        """a = B z for a batch of (state, exemplar embedding, alpha, z[, is the utterance a correction])."""
         gamma, beta = self.film(language)
-        basis = self.bases(self.fuse(state, alpha, gamma, beta))
+        mask = None if correction is None else self.axes_mask(correction)
+        basis = self.bases(self.fuse(state, alpha, gamma, beta), mask)
         return (basis @ z.unsqueeze(-1)).squeeze(-1)
 
-    def reconstruct(self, state, language, alpha, action) -> tuple[torch.Tensor, torch.Tensor]:
+    def reconstruct(self, state, language, alpha, action, correction=None) -> tuple[torch.Tensor, torch.Tensor]:
         """(B Compress(h_fused, a), B): the training path."""
         gamma, beta = self.film(language)
-        return self.reconstruct_filmed(state, gamma, beta, alpha, action)
+        return self.reconstruct_filmed(state, gamma, beta, alpha, action, correction)
 
-    def reconstruct_filmed(self, state, gamma, beta, alpha, action) -> tuple[torch.Tensor, torch.Tensor]:
-        """``reconstruct`` with the language side already computed (once per distinct utterance)."""
+    def encode(self, state, gamma, beta, alpha, action, correction=None):
+        """(h_fused, z = Compress(h_fused, a) with held axes zeroed, the axes mask or None)."""
         h = self.fuse(state, alpha, gamma, beta)
-        basis = self.bases(h)
+        mask = None if correction is None else self.axes_mask(correction)
         z = self.compress(torch.cat([h, action], dim=-1))
+        return h, (z if mask is None else z * mask), mask
+
+    def reconstruct_filmed(
+        self, state, gamma, beta, alpha, action, correction=None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``reconstruct`` with the language side already computed (once per distinct utterance)."""
+        h, z, mask = self.encode(state, gamma, beta, alpha, action, correction)
+        basis = self.bases(h, mask)
         return (basis @ z.unsqueeze(-1)).squeeze(-1), basis

@@ -24,7 +24,6 @@ import torch
 
 from lilac.data.utterances import opposite
 from lilac.language.retrieval import ExemplarIndex, Match
-from lilac.models.layers import gram_schmidt
 from lilac.runtime.stack import UtteranceStack
 from lilac.training.run import RunError, load
 
@@ -158,9 +157,11 @@ class Policy(UtteranceStack):
         if self.kind == "imitation":
             raise RunError("an imitation run has no control space")
         gamma, beta, alpha = self._language(utterance)
+        spoken = utterance or self.current
         with torch.inference_mode():
             h = self.model.fuse(torch.as_tensor(np.asarray(state, np.float32)).unsqueeze(0), alpha, gamma, beta)
-            return gram_schmidt(self.model.projection(h).reshape(1, -1, self._z_scale.size))[0].numpy()
+            mask = self.model.axes_mask(torch.tensor([spoken.kind not in (None, "instruction")]))
+            return self.model.bases(h, mask)[0].numpy()
 
     def act(self, state, z=None) -> np.ndarray:
         """Latent models: (state, joystick z in [-1, 1]^d). Imitation: ``act(history)`` (T x S states)."""

@@ -40,14 +40,16 @@ class TrainConfig:
     """Joystick axes (latent models)."""
     labeler: Literal["offline", "manual", "llm"] = "offline"
     """Who labels alpha for each exemplar: offline, manual (the dataset's true kinds) or llm."""
+    correction_axes: int | None = 1
+    """Latent models: stick axes of a correction's space (its demonstrations move one way; None: all, the paper's)."""
     threads: int = 1
     """Torch threads. These models are small: a second thread mostly waits on the first (on shared cores, 20x slower)."""
 
 
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
-    state, (table, utt), alpha, action = batch
+    state, (table, utt), alpha, action, correction = batch
     gamma, beta = model.film(table)  # once per distinct utterance, then gathered
-    recon, basis = model.reconstruct_filmed(state, gamma[utt], beta[utt], alpha, action)
+    recon, basis = model.reconstruct_filmed(state, gamma[utt], beta[utt], alpha, action, correction)
     loss = ((recon - action) ** 2).sum(-1).mean()
     # How well the demonstrated action fits in the space at all: cos(a, B B^T a).
     projected = (basis @ (basis.transpose(1, 2) @ action.unsqueeze(-1))).squeeze(-1)
@@ -93,6 +95,7 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
         state_dim=len(data.state_names),
         language_dim=embeddings.shape[1],
         latent_dim=config.latent_dim,
+        correction_axes=config.correction_axes if config.model != "imitation" else None,
     )
     samples = build_samples(data, index, model_config.history)
     train_eps, val_eps = split_episodes(data, config.val_episodes, config.seed)
@@ -102,6 +105,7 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
 
     lang = torch.from_numpy(embeddings)
     alpha_table = torch.tensor([e.alpha for e in exemplars], dtype=torch.float32)
+    correction_table = torch.tensor([e.kind != "instruction" for e in exemplars])
     frames = torch.from_numpy(data.states)
     tensors = {
         "state": torch.from_numpy(samples.states),
@@ -116,7 +120,7 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
         if config.model == "imitation":
             hist, frame = torch.unique(tensors["history"][idx], dim=0, return_inverse=True)
             return (frames[hist], frame), (lang, utt), tensors["action"][idx], tensors["gripper"][idx]
-        return tensors["state"][idx], (lang, utt), alpha_table[utt], tensors["action"][idx]
+        return tensors["state"][idx], (lang, utt), alpha_table[utt], tensors["action"][idx], correction_table[utt]
 
     from lilac.models.imitation import ImitationPolicy
     from lilac.models.lilac import LatentActionModel
@@ -201,10 +205,11 @@ def _z_scale(model, batch_of, train_idx: torch.Tensor) -> list[float]:
     """Per-axis 95th percentile of |z| on the training data: a full joystick deflection."""
     model.eval()
     with torch.no_grad():
-        state, (table, utt), alpha, action = batch_of(train_idx)
+        state, (table, utt), alpha, action, correction = batch_of(train_idx)
         gamma, beta = model.film(table)
-        z = model.compress(torch.cat([model.fuse(state, alpha, gamma[utt], beta[utt]), action], dim=-1))
-    return [float(v) for v in torch.quantile(z.abs(), 0.95, dim=0).clamp(min=1e-3)]
+        _, z, mask = model.encode(state, gamma[utt], beta[utt], alpha, action, correction)
+    live = torch.ones_like(z, dtype=torch.bool) if mask is None else mask.bool()
+    return [float(torch.quantile(z[live[:, i], i].abs(), 0.95).clamp(min=1e-3)) for i in range(z.shape[1])]
 
 
 def _label(exemplars, labeler: str, encoder) -> list[float]:
