@@ -93,6 +93,22 @@ def test_a_correction_space_holds_its_second_axis_still():
     assert paper.axes_mask(correction) is None
 
 
+def test_hand_relative_state_features():
+    from lilac.models.layers import hand_relative
+
+    state = torch.zeros(2, 56)
+    state[:, 7:10] = torch.tensor([0.5, 0.1, 0.2])
+    state[:, 14:17] = torch.tensor([0.6, 0.1, 0.0])  # the first object
+    features = hand_relative(state)
+    assert features.shape == (2, 56 + 42)
+    torch.testing.assert_close(features[:, 56:59], torch.tensor([[0.1, 0.0, -0.2]] * 2))
+    model = LatentActionModel(ModelConfig(kind="lilac", hand_relative=True)).eval()
+    state, language, z = _inputs()
+    assert model(state, language, torch.ones(16), z).shape == (16, 6)
+    with pytest.raises(ValueError, match="xyz triples"):
+        LatentActionModel(ModelConfig(state_dim=15, hand_relative=True))
+
+
 def test_imitation_pools_the_history_apart_from_language():
     torch.manual_seed(2)
     model = ImitationPolicy(ModelConfig(kind="imitation")).eval()

@@ -22,6 +22,7 @@ class ModelConfig:
     # demonstrations move in one direction, which constrains one column of the space and leaves
     # the other arbitrary; 1 keeps that one and holds the other still. None: every axis (the paper).
     correction_axes: int | None = None
+    hand_relative: bool = False  # append each object's position relative to the hand to the state (the paper: no)
 
     def __post_init__(self):
         if self.kind not in MODEL_KINDS:

@@ -11,16 +11,35 @@ def mlp(inputs: int, hidden: int, outputs: int) -> nn.Sequential:
     return nn.Sequential(nn.Linear(inputs, hidden), nn.GELU(), nn.Linear(hidden, outputs))
 
 
-class StateEncoder(nn.Module):
-    """BatchNorm on the raw state (the paper's one normalisation layer), then a two-layer MLP."""
+HAND = slice(7, 10)  # the state's TCP position (ee_x, ee_y, ee_z)
+OBJECTS_FROM = 14  # the state's object positions start here, xyz each (``lilac.world.sim.state_names``)
 
-    def __init__(self, state_dim: int, hidden: int):
+
+def hand_relative(state: torch.Tensor) -> torch.Tensor:
+    """The state with each object's position relative to the hand appended (base-frame axes)."""
+    objects = state[:, OBJECTS_FROM:].reshape(state.shape[0], -1, 3)
+    return torch.cat([state, (objects - state[:, None, HAND]).flatten(1)], dim=1)
+
+
+class StateEncoder(nn.Module):
+    """BatchNorm on the raw state (the paper's one normalisation layer), then a two-layer MLP.
+
+    With ``relative``, the object positions relative to the hand are appended first: where a thing
+    is from the fingers is what a grasp depends on, and an MLP on absolute positions has to learn
+    that difference itself from a few dozen demonstrations.
+    """
+
+    def __init__(self, state_dim: int, hidden: int, relative: bool = False):
         super().__init__()
-        self.norm = nn.BatchNorm1d(state_dim)
-        self.mlp = mlp(state_dim, hidden, hidden)
+        if relative and (state_dim - OBJECTS_FROM) % 3:
+            raise ValueError(f"a {state_dim}-d state has no xyz triples after its first {OBJECTS_FROM} entries")
+        self.relative = relative
+        inputs = state_dim + (state_dim - OBJECTS_FROM if relative else 0)
+        self.norm = nn.BatchNorm1d(inputs)
+        self.mlp = mlp(inputs, hidden, hidden)
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        return self.mlp(self.norm(state))
+        return self.mlp(self.norm(hand_relative(state) if self.relative else state))
 
 
 class FiLMGenerator(nn.Module):

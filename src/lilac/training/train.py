@@ -42,6 +42,8 @@ class TrainConfig:
     """Who labels alpha for each exemplar: offline, manual (the dataset's true kinds) or llm."""
     correction_axes: int | None = 1
     """Latent models: stick axes of a correction's space (its demonstrations move one way; None: all, the paper's)."""
+    hand_relative: bool = False
+    """Append each object's position relative to the hand to the state features (the paper: absolute only)."""
     threads: int = 1
     """Torch threads. These models are small: a second thread mostly waits on the first (on shared cores, 20x slower)."""
 
@@ -96,6 +98,7 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
         language_dim=embeddings.shape[1],
         latent_dim=config.latent_dim,
         correction_axes=config.correction_axes if config.model != "imitation" else None,
+        hand_relative=config.hand_relative,
     )
     samples = build_samples(data, index, model_config.history)
     train_eps, val_eps = split_episodes(data, config.val_episodes, config.seed)
