@@ -57,7 +57,12 @@ def run_generate(args: GenerateArgs) -> int:
         raise ValueError(f"{args.out} exists and is not empty; choose a new --out")
     from lilac.data.generate import TASKS
 
-    with tqdm(total=len(TASKS) * config.demos_per_task, desc="demos", unit="demo", disable=args.json) as bar:
+    with tqdm(
+        total=len(TASKS) * (config.demos_per_task + config.noisy_demos_per_task),
+        desc="demos",
+        unit="demo",
+        disable=args.json,
+    ) as bar:
         summary = generate(args.out, config, progress=bar.update)
     print(json.dumps(summary) if args.json else f"wrote {args.out}: {summary}")
     return 0 if not summary["failed"] else 1

@@ -7,6 +7,12 @@ directional primitive (constant motion along one end-effector axis) or a referen
 named object). Every episode's action is the end-effector delta actually achieved between
 consecutive frames, whatever was commanded.
 
+Noisy demos (DART, Laskey et al. 2017): the expert's motion is executed with pushes injected, so
+the hand drifts where a person steering a 2-axis space drifts (off the approach line, too high,
+turned), and each frame is labelled with what the expert does from there: the delta its own,
+push-free action achieves from that state (simulated from a snapshot, then undone). Their
+``origin`` says ``"noisy": true``; their actions are not the deltas between their frames.
+
 Work is split into one job per demo (the demo and the corrections that start from it) and run
 over a process pool; episodes are written by one recorder in a fixed order, so the same seed gives
 byte-identical files whatever the number of workers.
@@ -49,6 +55,12 @@ class GenerateConfig:
     """Metres per tick of a translating correction (0.12 m/s)."""
     correction_turn: float = 0.04
     """Radians per tick of a rotating correction."""
+    noisy_demos_per_task: int = 0
+    """Extra demonstrations per task with pushes injected (DART style); 0: the paper's data."""
+    push_fraction: float = 0.6
+    """Size of a push: its motion per tick as a fraction of the expert's speed (and turn speed)."""
+    push_ticks: tuple[int, int] = (3, 8)
+    """Length range of a push (ticks); a push starts on 1 tick in 8 when none is under way."""
     workers: int = 0
     """Worker processes (0: one per core)."""
 
@@ -123,8 +135,39 @@ def _corrections_for(demo_id: int, n_demos: int, config: GenerateConfig) -> list
     return [job for j, job in enumerate(every) if j % n_demos == demo_id]
 
 
+def _demo_ids(config: GenerateConfig, task_id: int, repeat: int) -> tuple[int, bool]:
+    """(demo id, noisy): clean demos first (their ids do not depend on how many noisy ones follow)."""
+    if repeat < config.demos_per_task:
+        return task_id * config.demos_per_task + repeat, False
+    noisy = repeat - config.demos_per_task
+    return len(TASKS) * config.demos_per_task + task_id * config.noisy_demos_per_task + noisy, True
+
+
+class _Pushes:
+    """The injected noise of a noisy demo: now and then a push in a random direction for a few ticks."""
+
+    START_PROBABILITY = 1 / 8
+
+    def __init__(self, rng: np.random.Generator, config: GenerateConfig, speed: float, turn: float):
+        self.rng, self.config, self.speed, self.turn = rng, config, speed, turn
+        self.left, self.push = 0, np.zeros(6)
+
+    def __call__(self) -> np.ndarray:
+        if self.left == 0 and self.rng.random() < self.START_PROBABILITY:
+            self.left = int(self.rng.integers(self.config.push_ticks[0], self.config.push_ticks[1] + 1))
+            move, turn = self.rng.normal(size=3), self.rng.normal(size=3)
+            size = self.config.push_fraction
+            self.push = np.concatenate(
+                [move / np.linalg.norm(move) * size * self.speed, turn / np.linalg.norm(turn) * size * self.turn]
+            )
+        if self.left == 0:
+            return np.zeros(6)
+        self.left -= 1
+        return self.push
+
+
 def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], str | None]:
-    """One demo (task index, repeat) and its corrections, simulated from scratch."""
+    """One demo (task index, repeat) and, for a clean demo, its corrections, simulated from scratch."""
     from lilac.world.experts import make_expert
     from lilac.world.sim import process_sim
     from lilac.world.tasks import SubtaskTracker
@@ -132,22 +175,34 @@ def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], 
     config, task_id, repeat = args
     task = TASKS[task_id]
     n_demos = len(TASKS) * config.demos_per_task
-    demo_id = task_id * config.demos_per_task + repeat
+    demo_id, noisy = _demo_ids(config, task_id, repeat)
     rng = np.random.default_rng(_seed(config.seed, 1, demo_id))
     scene = _seed(config.seed, 2, demo_id)
     phrasings = list(rng.choice(INSTRUCTIONS[task], size=config.instructions_per_demo, replace=False))
-    demo = Segment("demo", task, scene, phrasings, origin={"task": task, "demo": demo_id})
+    origin = {"task": task, "demo": demo_id, **({"noisy": True} if noisy else {})}
+    demo = Segment("demo", task, scene, phrasings, origin=origin)
     sim = process_sim()
     sim.reset(scene)
     expert = make_expert(task, seed=_seed(config.seed, 3, demo_id))
     tracker, taker, snapshots = SubtaskTracker(task), _Taker(sim, demo), []
+    pushes = _Pushes(rng, config, expert.config.speed * expert.pace, expert.config.turn_speed * expert.pace)
     for _ in range(int(config.max_demo_seconds * 10)):
         snapshots.append(sim.snapshot())
-        taker.step(expert.act(sim))
+        action = expert.act(sim)
+        if noisy:  # label: what the expert's own action achieves from here; then the pushed one runs
+            taker.step(action)
+            sim.restore(snapshots[-1])
+            action[:6] += pushes()
+            sim.step(action)
+        else:
+            taker.step(action)
         if tracker.update(sim)["complete"]:
             break
     else:
-        return [], f"{task} demo {repeat} (scene {scene}) did not complete in {config.max_demo_seconds} s"
+        kind = "noisy demo" if noisy else "demo"
+        return [], f"{task} {kind} {repeat} (scene {scene}) did not complete in {config.max_demo_seconds} s"
+    if noisy:
+        return [demo], None
     segments = [demo]
     lo, hi = (int(s * 10) for s in config.correction_seconds)
     for kind, which, r in _corrections_for(demo_id, n_demos, config):
@@ -178,7 +233,8 @@ def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
     from lilac.world.sim import state_names
 
     out = Path(out)
-    jobs = [(config, t, r) for t in range(len(TASKS)) for r in range(config.demos_per_task)]
+    per_task = config.demos_per_task + config.noisy_demos_per_task
+    jobs = [(config, t, r) for t in range(len(TASKS)) for r in range(per_task)]
     workers = config.workers or os.cpu_count() or 1
     summary = {"demos": 0, "corrections": {"directional": 0, "referential": 0}, "frames": 0, "failed": []}
     ordered: list[Segment] = []
