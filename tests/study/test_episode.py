@@ -59,3 +59,34 @@ def test_conditions_and_their_errors():
     assert {"lilac-no-retrieval", "lilac-no-gating", "lilac-5demos", "lilac-20demos", "lilac-sloppy"} <= set(names)
     with pytest.raises(ValueError, match="unknown task"):
         conditions(StudyConfig(tasks=("make-coffee",)))
+
+
+def test_the_operator_pops_a_correction_it_does_not_want_without_looking_at_other_spaces(lilac, sim):
+    from lilac.study.operator import OperatorConfig, SimulatedOperator
+
+    sim.reset(21)
+    assert lilac.say("throw the paper in the bin").accepted
+    person = SimulatedOperator("clean-trash", 21, OperatorConfig(max_corrections=0), speaks=True)
+    asked = []
+    bases = lilac.bases
+    lilac.bases = lambda state, utterance=None: asked.append(utterance) or bases(state, utterance)
+    try:
+        assert lilac.say("move up").accepted and lilac.stack  # a correction the operator did not ask for
+        said = [words for _ in range(12) for words in person.decide(sim, lilac).said]
+    finally:
+        del lilac.bases
+    assert said == [POP] and not lilac.stack  # popped, although its budget is spent (pops are free)
+    assert set(asked) == {None}  # only ever the space in force
+
+
+def test_a_referent_means_the_object_on_the_desk(sim):
+    import numpy as np
+
+    from lilac.study.corrections import candidates
+
+    sim.reset(5)
+    scale = np.array([0.01, 0.01, 0.01, 0.02, 0.02, 0.02])
+    towards = {c.meaning: d for c, d in candidates(sim, scale) if c.kind == "referential"}
+    offset = (sim.position("trash_bin") - sim.tcp_pose()[0])[:2] / scale[:2]
+    np.testing.assert_allclose(towards["bin"][:2], offset / np.linalg.norm(offset))
+    assert np.all(towards["bin"][2:] == 0)  # not the generator's point 22 cm above the bin
