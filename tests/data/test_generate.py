@@ -71,3 +71,21 @@ def test_directional_corrections_move_along_their_primitive(tiny_dataset):
         matches += dominant == primitive.axis and np.sign(mean[primitive.axis]) == primitive.sign
         total += 1
     assert total >= 10 and matches / total >= 0.8
+
+
+def test_pushed_demos_visit_off_path_states_labelled_with_the_experts_own_motion():
+    from lilac.data.generate import pushed, run_demo_job
+    from lilac.world.tasks import TASKS
+
+    assert [pushed(GenerateConfig(demos_per_task=5, pushed_fraction=0.5), r) for r in range(5)] == [0, 0, 1, 1, 1]
+    assert not any(pushed(GenerateConfig(), r) for r in range(10))  # the paper's data: none
+    config = GenerateConfig(demos_per_task=1, segments_per_correction=0, pushed_fraction=1.0, seed=4)
+    (demo,), failure = run_demo_job((config, TASKS.index("open-drawer"), 0))
+    assert failure is None and json.loads(json.dumps(demo.origin))["pushed"] is True
+    states, actions = np.array(demo.states), np.array(demo.actions)
+    ee = [state_names().index(n) for n in ("ee_x", "ee_y", "ee_z")]
+    off = np.linalg.norm(np.diff(states[:, ee], axis=0) - actions[:-1, :3], axis=1)
+    assert off.max() > 0.005  # pushed somewhere the expert's own step would not have gone...
+    assert np.median(off) < 0.002  # ...between pushes the labels are the motion the hand made
+    (again,), _ = run_demo_job((config, TASKS.index("open-drawer"), 0))
+    np.testing.assert_array_equal(np.array(again.actions), actions)

@@ -58,7 +58,7 @@ def run_generate(args: GenerateArgs) -> int:
     from lilac.data.generate import TASKS
 
     with tqdm(
-        total=len(TASKS) * (config.demos_per_task + config.noisy_demos_per_task),
+        total=len(TASKS) * config.demos_per_task,
         desc="demos",
         unit="demo",
         disable=args.json,

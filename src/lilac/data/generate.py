@@ -7,11 +7,12 @@ directional primitive (constant motion along one end-effector axis) or a referen
 named object). Every episode's action is the end-effector delta actually achieved between
 consecutive frames, whatever was commanded.
 
-Noisy demos (DART, Laskey et al. 2017): the expert's motion is executed with pushes injected, so
-the hand drifts where a person steering a 2-axis space drifts (off the approach line, too high,
-turned), and each frame is labelled with what the expert does from there: the delta its own,
-push-free action achieves from that state (simulated from a snapshot, then undone). Their
-``origin`` says ``"noisy": true``; their actions are not the deltas between their frames.
+Pushed demos (DART, Laskey et al. 2017): a share of the demonstrations is executed with pushes
+injected into the expert's motion, so the hand drifts where a person steering a 2-axis space
+drifts (off the approach line, too high, turned), and each frame is labelled with what the expert
+does from there: the delta its own, push-free action achieves from that state (simulated from a
+snapshot, then undone). Their ``origin`` says ``"pushed": true``; their actions are not the
+deltas between their frames. Corrections start from pushed demos too.
 
 Work is split into one job per demo (the demo and the corrections that start from it) and run
 over a process pool; episodes are written by one recorder in a fixed order, so the same seed gives
@@ -55,8 +56,11 @@ class GenerateConfig:
     """Metres per tick of a translating correction (0.12 m/s)."""
     correction_turn: float = 0.04
     """Radians per tick of a rotating correction."""
-    noisy_demos_per_task: int = 0
-    """Extra demonstrations per task with pushes injected (DART style); 0: the paper's data."""
+    approach_cone: float = 0.0
+    """The demonstrator's approach to a grasp: sideways offset it corrects on the way per metre still to
+    descend (0: down its approach line only, back to the point above when off it; the first release)."""
+    pushed_fraction: float = 0.0
+    """Share of each task's demonstrations executed with pushes injected (DART style); 0: the paper's data."""
     push_fraction: float = 0.6
     """Size of a push: its motion per tick as a fraction of the expert's speed (and turn speed)."""
     push_ticks: tuple[int, int] = (3, 8)
@@ -135,16 +139,13 @@ def _corrections_for(demo_id: int, n_demos: int, config: GenerateConfig) -> list
     return [job for j, job in enumerate(every) if j % n_demos == demo_id]
 
 
-def _demo_ids(config: GenerateConfig, task_id: int, repeat: int) -> tuple[int, bool]:
-    """(demo id, noisy): clean demos first (their ids do not depend on how many noisy ones follow)."""
-    if repeat < config.demos_per_task:
-        return task_id * config.demos_per_task + repeat, False
-    noisy = repeat - config.demos_per_task
-    return len(TASKS) * config.demos_per_task + task_id * config.noisy_demos_per_task + noisy, True
+def pushed(config: GenerateConfig, repeat: int) -> bool:
+    """Whether demo ``repeat`` of a task is a pushed one: the last ``pushed_fraction`` of them."""
+    return repeat >= config.demos_per_task - int(config.pushed_fraction * config.demos_per_task + 0.5)
 
 
 class _Pushes:
-    """The injected noise of a noisy demo: now and then a push in a random direction for a few ticks."""
+    """The injected noise of a pushed demo: now and then a push in a random direction for a few ticks."""
 
     START_PROBABILITY = 1 / 8
 
@@ -167,23 +168,25 @@ class _Pushes:
 
 
 def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], str | None]:
-    """One demo (task index, repeat) and, for a clean demo, its corrections, simulated from scratch."""
-    from lilac.world.experts import make_expert
+    """One demo (task index, repeat) and the corrections that start from it, simulated from scratch."""
+    from lilac.world.experts import ExpertConfig, make_expert
     from lilac.world.sim import process_sim
     from lilac.world.tasks import SubtaskTracker
 
     config, task_id, repeat = args
     task = TASKS[task_id]
     n_demos = len(TASKS) * config.demos_per_task
-    demo_id, noisy = _demo_ids(config, task_id, repeat)
+    demo_id, noisy = task_id * config.demos_per_task + repeat, pushed(config, repeat)
     rng = np.random.default_rng(_seed(config.seed, 1, demo_id))
     scene = _seed(config.seed, 2, demo_id)
     phrasings = list(rng.choice(INSTRUCTIONS[task], size=config.instructions_per_demo, replace=False))
-    origin = {"task": task, "demo": demo_id, **({"noisy": True} if noisy else {})}
+    origin = {"task": task, "demo": demo_id, **({"pushed": True} if noisy else {})}
     demo = Segment("demo", task, scene, phrasings, origin=origin)
     sim = process_sim()
     sim.reset(scene)
-    expert = make_expert(task, seed=_seed(config.seed, 3, demo_id))
+    expert = make_expert(
+        task, seed=_seed(config.seed, 3, demo_id), config=ExpertConfig(approach_cone=config.approach_cone)
+    )
     tracker, taker, snapshots = SubtaskTracker(task), _Taker(sim, demo), []
     pushes = _Pushes(rng, config, expert.config.speed * expert.pace, expert.config.turn_speed * expert.pace)
     for _ in range(int(config.max_demo_seconds * 10)):
@@ -199,10 +202,8 @@ def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], 
         if tracker.update(sim)["complete"]:
             break
     else:
-        kind = "noisy demo" if noisy else "demo"
+        kind = "pushed demo" if noisy else "demo"
         return [], f"{task} {kind} {repeat} (scene {scene}) did not complete in {config.max_demo_seconds} s"
-    if noisy:
-        return [demo], None
     segments = [demo]
     lo, hi = (int(s * 10) for s in config.correction_seconds)
     for kind, which, r in _corrections_for(demo_id, n_demos, config):
@@ -233,8 +234,7 @@ def generate(out: str | Path, config: GenerateConfig, progress=None) -> dict:
     from lilac.world.sim import state_names
 
     out = Path(out)
-    per_task = config.demos_per_task + config.noisy_demos_per_task
-    jobs = [(config, t, r) for t in range(len(TASKS)) for r in range(per_task)]
+    jobs = [(config, t, r) for t in range(len(TASKS)) for r in range(config.demos_per_task)]
     workers = config.workers or os.cpu_count() or 1
     summary = {"demos": 0, "corrections": {"directional": 0, "referential": 0}, "frames": 0, "failed": []}
     ordered: list[Segment] = []
