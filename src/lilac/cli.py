@@ -41,6 +41,20 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
 
 # Flags that may be given without a value, per command, and the value they then take.
 FLAG_DEFAULTS: dict[tuple[str, ...], dict[str, str]] = {("study",): study_commands.FLAG_DEFAULTS}
+# Commands with named configurations (``--preset NAME``): the preset's arguments, which the other flags then change.
+PRESETS: dict[tuple[str, ...], Callable[[str], object]] = {
+    ("train",): train_commands.preset_args,
+    ("data", "generate"): data_commands.preset_args,
+}
+
+
+def _preset_default(key: tuple[str, ...], argv: list[str]) -> object | None:
+    """The default arguments of the ``--preset`` named in ``argv`` (None: no preset given)."""
+    names = [v.split("=", 1)[1] for v in argv if v.startswith("--preset=")]
+    names += [argv[i + 1] for i, v in enumerate(argv[:-1]) if v == "--preset"]
+    if key not in PRESETS or not names:
+        return None
+    return PRESETS[key](names[-1])
 
 
 def _fill_flag_defaults(argv: list[str], defaults: dict[str, str]) -> list[str]:
@@ -69,7 +83,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if asked_for_help else 2
     args_type, run = COMMANDS[key]
     rest = _fill_flag_defaults(argv[len(key) :], FLAG_DEFAULTS.get(key, {}))
-    args = tyro.cli(args_type, args=rest, prog=f"lilac {' '.join(key)}")
+    try:
+        default = _preset_default(key, rest)
+    except ValueError as exc:
+        print(f"lilac {' '.join(key)}: error: {exc}", file=sys.stderr)
+        return 2
+    args = tyro.cli(args_type, args=rest, prog=f"lilac {' '.join(key)}", default=default)
     try:
         return int(run(args) or 0)
     except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:  # RobotError too

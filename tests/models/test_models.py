@@ -77,7 +77,6 @@ def test_bad_configs_are_refused():
         ModelConfig(latent_dim=7)
 
 
-
 def test_a_correction_space_holds_its_second_axis_still():
     model = LatentActionModel(ModelConfig(kind="lilac", correction_axes=1)).eval()
     state, language, z = _inputs()

@@ -86,7 +86,7 @@ def test_study_trains_what_is_missing_and_runs_ablations(tiny_dataset, tmp_path,
     runs = tmp_path / "s" / "runs"
     assert {p.name for p in runs.iterdir()} == {"lilac", "lila", "lilac-2demos"}
     (ablation_dir,) = (tmp_path / "s" / "ablation-data").iterdir()
-    assert ablation_dir.name.startswith("demos-2-")
+    assert ablation_dir.name.startswith("demos_per_task=2-")
     ablation_data = json.loads((ablation_dir / "meta" / "info.json").read_text())
     assert (
         ablation_data["total_episodes"]

@@ -67,3 +67,14 @@ def test_validation_is_stratified_demonstrations_included(tiny_dataset):
         tasks = [json.loads(r["origin"])["task"] for r in demos]
         assert len(set(tasks)) == len(tasks)  # spread over tasks before any repeats
         assert split_episodes(data, 4, seed) == (train_eps, val)
+
+
+def test_the_paper_preset_is_one_flag_and_other_flags_still_change_it(tiny_dataset, tmp_path, capsys):
+    from lilac.cli import main
+
+    common = ["train", "--data", str(tiny_dataset), "--epochs", "1", "--val-episodes", "2", "--json"]
+    assert main([*common, "--preset", "paper", "--out", str(tmp_path / "paper"), "--hand-relative"]) == 0
+    trained = read_config(tmp_path / "paper")["train"]
+    assert trained["correction_axes"] is None and trained["hand_relative"] is True  # the flag won
+    assert main([*common, "--preset", "heroic", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown preset 'heroic'" in capsys.readouterr().err

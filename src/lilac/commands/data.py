@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
-from lilac.data.generate import GenerateConfig, generate
+from lilac.data.generate import PRESETS, GenerateConfig, generate
 
 
 @dataclass
@@ -18,6 +18,8 @@ class GenerateArgs:
 
     out: Path = Path("data/default")
     """Dataset directory to create (must not exist, or be empty)."""
+    preset: Literal["lilac", "paper"] = "lilac"
+    """Named configuration the other options start from: lilac (this project's) or paper (the paper's data)."""
     config: Annotated[GenerateConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=GenerateConfig)
     json: bool = False
     """Print the summary as JSON."""
@@ -45,6 +47,12 @@ class InfoArgs:
     """Where to write the path plot (default: DIR/meta/ee_paths.png)."""
     json: bool = False
     """Print one JSON object."""
+
+
+def preset_args(name: str) -> GenerateArgs:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {', '.join(PRESETS)}")
+    return GenerateArgs(preset=name, config=PRESETS[name])
 
 
 def run_generate(args: GenerateArgs) -> int:

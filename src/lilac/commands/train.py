@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
-from lilac.training.train import TrainConfig
+from lilac.training.train import PRESETS, TrainConfig
 
 
 @dataclass
@@ -20,6 +20,8 @@ class TrainArgs:
     """Dataset directory."""
     out: Path = Path("runs/lilac")
     """Run directory to write."""
+    preset: Literal["lilac", "paper"] = "lilac"
+    """Named configuration the other options start from: lilac (this project's) or paper (the paper's)."""
     config: Annotated[TrainConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=TrainConfig)
     json: bool = False
     """Print the summary as JSON."""
@@ -33,6 +35,12 @@ class InfoArgs:
     """Run directory."""
     json: bool = False
     """Print one JSON object."""
+
+
+def preset_args(name: str) -> TrainArgs:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {', '.join(PRESETS)}")
+    return TrainArgs(preset=name, config=PRESETS[name])
 
 
 def run_train(args: TrainArgs) -> int:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -67,6 +67,12 @@ class GenerateConfig:
     """Length range of a push (ticks); a push starts on 1 tick in 8 when none is under way."""
     workers: int = 0
     """Worker processes (0: one per core)."""
+
+
+# The paper's data (and this package's first release): no pushed demonstrations, the demonstrator
+# down its approach line only. ``lilac data generate --preset paper``.
+PAPER: dict[str, object] = {"approach_cone": 0.0, "pushed_fraction": 0.0}
+PRESETS: dict[str, GenerateConfig] = {"lilac": GenerateConfig(), "paper": replace(GenerateConfig(), **PAPER)}
 
 
 @dataclass

@@ -6,19 +6,44 @@ the data generator never uses and checked against every scene seed in the traini
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Literal
 
 import numpy as np
 
+from lilac.data import generate
 from lilac.study.episode import Condition
 from lilac.study.operator import PRESETS
+from lilac.training import train
 from lilac.world.tasks import TASKS
 
 MAIN_CONDITIONS = ("imitation", "lila", "lilac")
-ABLATIONS = ("no-retrieval", "no-gating", "demos", "presets")
+ABLATIONS = ("no-retrieval", "no-gating", "demos", "presets", "method")
 STUDY_STREAM = 0x57D1  # mixed into every study seed, so study scenes never follow the data's stream
-Ablation = Literal["no-retrieval", "no-gating", "demos", "presets"]
+Ablation = Literal["no-retrieval", "no-gating", "demos", "presets", "method"]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """How the study gets a run: which model, trained on the study's data or on a variant of it."""
+
+    kind: str  # imitation | lila | lilac
+    data: tuple[tuple[str, object], ...] = ()  # GenerateConfig fields that differ from the study data's
+    train: tuple[tuple[str, object], ...] = ()  # TrainConfig fields that differ from the defaults
+
+
+def method_variants() -> dict[str, RunSpec]:
+    """LILAC with each of this project's method changes undone alone (the paper's value of that one
+    setting), and with all of them undone: the paper-faithful preset. Only settings whose default
+    differs from the paper's make a variant."""
+    out: dict[str, RunSpec] = {}
+    for module, default, part in ((generate, generate.GenerateConfig(), "data"), (train, train.TrainConfig(), "train")):
+        for name in (f.name for f in fields(default)):
+            if name in module.PAPER and module.PAPER[name] != getattr(default, name):
+                key = f"lilac-paper-{name.replace('_', '-')}"
+                out[key] = RunSpec("lilac", **{part: ((name, module.PAPER[name]),)})
+    out["lilac-paper"] = RunSpec("lilac", tuple(generate.PAPER.items()), tuple(train.PAPER.items()))
+    return out
 
 
 @dataclass(frozen=True)
@@ -31,7 +56,8 @@ class StudyConfig:
     """The paper's three conditions (or a subset)."""
     ablations: tuple[Ablation, ...] = ()
     """Extra LILAC variants: no-retrieval (raw embedding), no-gating (the ungated model, with corrections),
-    demos (retrained on demos_per_task demos per task), presets (the other operator presets)."""
+    demos (retrained on demos_per_task demos per task), presets (the other operator presets), method
+    (each of this project's changes to the data and training undone alone, and all of them: lilac-paper)."""
     demos_per_task: tuple[int, ...] = (5, 10, 20)
     """Demo counts of the demos ablation (each one a generated dataset and a LILAC run)."""
     preset: Literal["perfect", "default", "sloppy"] = "default"
@@ -68,6 +94,8 @@ def conditions(config: StudyConfig) -> list[Condition]:
             out.append(Condition("lilac-no-gating", "lila", corrections=True))
         elif ablation == "demos":
             out += [Condition(f"lilac-{k}demos", f"lilac-{k}demos", corrections=True) for k in config.demos_per_task]
+        elif ablation == "method":
+            out += [Condition(name, name, corrections=True) for name in method_variants()]
         elif ablation == "presets":
             out += [
                 Condition(f"lilac-{name}", "lilac", corrections=True, preset=name)
@@ -92,4 +120,19 @@ def study_seeds(config: StudyConfig, used: set[int]) -> dict[str, list[int]]:
             if seed not in used and seed not in seeds:
                 seeds.append(seed)
         out[task] = seeds
+    return out
+
+
+def run_specs(config: StudyConfig) -> dict[str, RunSpec]:
+    """Every run the conditions load, by key, and how it is made."""
+    variants = method_variants()
+    out: dict[str, RunSpec] = {}
+    for condition in conditions(config):
+        key = condition.model
+        if key in MAIN_CONDITIONS:
+            out[key] = RunSpec(key)
+        elif key in variants:
+            out[key] = variants[key]
+        else:  # lilac-<k>demos
+            out[key] = RunSpec("lilac", (("demos_per_task", int(key.removeprefix("lilac-").removesuffix("demos"))),))
     return out

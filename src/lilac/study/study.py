@@ -5,7 +5,7 @@
 Writes into ``out``: ``study_config.json`` (before anything runs), ``episodes.jsonl`` (one record
 per episode), ``results.json`` and ``results.md``, ``success.png``, ``paths-open-drawer.png`` and
 ``videos/``. Missing models are trained first into ``out/runs`` (or taken from ``runs``); the
-demos ablation generates its own smaller or larger datasets into ``out/ablation-data``.
+demos and method ablations generate their variants of the dataset into ``out/ablation-data``.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from pathlib import Path
 from lilac.data.dataset import load
 from lilac.data.recorder import atomic_write_bytes
 from lilac.study import figures, report
-from lilac.study.protocol import StudyConfig, conditions, study_seeds
+from lilac.study.protocol import MAIN_CONDITIONS, StudyConfig, conditions, run_specs, study_seeds
 from lilac.study.runner import Job, WorkerSpec, execute, run_job
 from lilac.training.run import RunError, read_config
 from lilac.training.train import TrainConfig
@@ -40,16 +40,22 @@ def _ensure_run(data_dir: Path, fingerprint: str, run: Path, train: TrainConfig,
     return run
 
 
-def _ablation_data(data_dir: Path, fingerprint: str, out: Path, demos: int) -> Path:
-    """The training dataset regenerated with ``demos`` demos per task, everything else equal."""
-    from lilac.data.generate import GenerateConfig, generate
+def _variant_data(data_dir: Path, fingerprint: str, out: Path, changes: tuple[tuple[str, object], ...]) -> Path:
+    """The training dataset regenerated with ``changes`` to its generator config, everything else equal.
 
-    target = out / "ablation-data" / f"demos-{demos}-{fingerprint[:8]}"
-    if (target / "meta" / "info.json").exists():
-        return target
-    base = json.loads((data_dir / "meta" / "generate_config.json").read_text())
-    base["correction_seconds"] = tuple(base["correction_seconds"])
-    generate(target, replace(GenerateConfig(**base), demos_per_task=demos))
+    A setting missing from an older dataset's ``generate_config.json`` had its first-release value
+    (``generate.PAPER``).
+    """
+    from lilac.data.generate import PAPER, GenerateConfig, generate
+
+    base = {**PAPER, **json.loads((data_dir / "meta" / "generate_config.json").read_text())}
+    config = GenerateConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in base.items()})
+    wanted = replace(config, **dict(changes))
+    if wanted == config:
+        return data_dir
+    target = out / "ablation-data" / ("-".join(f"{k}={v}" for k, v in changes) + f"-{fingerprint[:8]}")
+    if not (target / "meta" / "info.json").exists():
+        generate(target, wanted)
     return target
 
 
@@ -64,29 +70,25 @@ def prepare_runs(
 
     ``data`` is the loaded ``data_dir``: each dataset is read once, for its fingerprint and seeds.
     """
-    needed = {c.model for c in conditions(config)}
     fingerprint = data.fingerprint()
     found: dict[str, str] = {}
     used = _scene_seeds(data)
-    for model in sorted(needed):
-        if model in ("imitation", "lila", "lilac"):
-            if runs is not None:
-                if not (runs / model / "config.json").exists():
-                    raise FileNotFoundError(f"{runs / model}: no {model} run (train one with `lilac train`)")
-                found[model] = str((runs / model).resolve())
-            else:
-                train = TrainConfig(model=model, epochs=config.train_epochs)
-                run = _ensure_run(data_dir, fingerprint, out / "runs" / model, train, progress)
-                found[model] = str(run.resolve())
-        else:  # lilac-<k>demos
-            demos = int(model.removeprefix("lilac-").removesuffix("demos"))
-            ablation_dir = _ablation_data(data_dir, fingerprint, out, demos)
-            ablation = load(ablation_dir)
-            used |= _scene_seeds(ablation)
-            train = TrainConfig(model="lilac", epochs=config.train_epochs)
-            run = _ensure_run(ablation_dir, ablation.fingerprint(), out / "runs" / model, train, progress)
-            found[model] = str(run.resolve())
-    main_runs = {m: p for m, p in found.items() if m in ("imitation", "lila", "lilac")}
+    for key, spec in sorted(run_specs(config).items()):
+        if key in MAIN_CONDITIONS and runs is not None:
+            if not (runs / key / "config.json").exists():
+                raise FileNotFoundError(f"{runs / key}: no {key} run (train one with `lilac train`)")
+            found[key] = str((runs / key).resolve())
+            continue
+        run_data, run_fingerprint = data_dir, fingerprint
+        if spec.data:
+            run_data = _variant_data(data_dir, fingerprint, out, spec.data)
+            if run_data != data_dir:
+                variant = load(run_data)
+                used |= _scene_seeds(variant)
+                run_fingerprint = variant.fingerprint()
+        train = replace(TrainConfig(model=spec.kind, epochs=config.train_epochs), **dict(spec.train))
+        found[key] = str(_ensure_run(run_data, run_fingerprint, out / "runs" / key, train, progress).resolve())
+    main_runs = {m: p for m, p in found.items() if m in MAIN_CONDITIONS}
     _check_same_data(data_dir, fingerprint, main_runs)
     return found, used
 

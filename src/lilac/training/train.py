@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Literal
 
@@ -41,11 +41,17 @@ class TrainConfig:
     labeler: Literal["offline", "manual", "llm"] = "offline"
     """Who labels alpha for each exemplar: offline, manual (the dataset's true kinds) or llm."""
     correction_axes: int | None = 1
-    """Latent models: stick axes of a correction's space (its demonstrations move one way; None: all, the paper's)."""
+    """Latent models: stick axes of a correction's space (its demonstrations move one way). None: all (paper)."""
     hand_relative: bool = False
     """Append each object's position relative to the hand to the state features (the paper: absolute only)."""
     threads: int = 1
-    """Torch threads. These models are small: a second thread mostly waits on the first (on shared cores, 20x slower)."""
+    """Torch threads. The models are small: a second thread mostly waits (on shared cores, 20x slower)."""
+
+
+# The paper's training (section 5; and this package's first release): a correction's space keeps
+# both free columns, absolute state features only. ``lilac train --preset paper``.
+PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False}
+PRESETS: dict[str, TrainConfig] = {"lilac": TrainConfig(), "paper": replace(TrainConfig(), **PAPER)}
 
 
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
