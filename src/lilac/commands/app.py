@@ -30,6 +30,8 @@ class ServeArgs:
     """The Franka's site file: the objects on its desk (`lilac robot register` writes it)."""
     realtime: bool = True
     """Enforce real-time scheduling on the Franka (PREEMPT_RT kernel); --no-realtime for franky-sim."""
+    frame: Literal["view", "robot"] = "view"
+    """Frame of directional corrections: the live view's ("left" is the screen's left) or the robot's own."""
     teleop: bool = True
     """Offer the teleop condition: direct hand control for recording demonstrations and corrections."""
     kinesthetic: bool = False
@@ -68,7 +70,7 @@ def serve(args: ServeArgs) -> int:
     encoder = CachedEncoder(SentenceEncoder())
     policies = {}
     for run in args.run:
-        policy = Policy.load(run, encoder=encoder, state_names=robot.state_names)
+        policy = Policy.load(run, encoder=encoder, state_names=robot.state_names, objects=robot.objects())
         if policy.kind in policies:
             raise ValueError(f"{run}: a second {policy.kind} run; give one run per condition")
         policies[policy.kind] = policy
@@ -76,12 +78,17 @@ def serve(args: ServeArgs) -> int:
         from lilac.language.gating import OfflineLabeler
         from lilac.runtime.teleop import KinestheticPolicy, TeleopPolicy
 
-        labeler = OfflineLabeler(encoder)
+        labeler = OfflineLabeler(encoder, robot.objects())
         if args.teleop:
             policies["teleop"] = TeleopPolicy(labeler, robot.control_hz)
         if args.kinesthetic:
             policies["kinesthetic"] = KinestheticPolicy(labeler, robot.control_hz)
     session = Session(policies, robot)
+    if args.frame == "view":
+        from lilac.language.viewpoint import yaw_of_view
+        from lilac.world.scene import CAMERAS
+
+        session.set_view_yaw(yaw_of_view(*CAMERAS["overview"][:2]))  # the live view's camera
     app = create_app(session, args.record_dir, args.width, args.height)
     print(f"lilac app: http://{args.host}:{args.port}/  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)
     uvicorn.run(app, host=args.host, port=args.port, ws_max_size=WS_MAX_BYTES, log_level="warning")

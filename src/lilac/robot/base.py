@@ -64,6 +64,11 @@ class Robot(ABC):
     def gripper_closed(self) -> bool:
         """What the gripper was last told: closed (True) or open."""
 
+    @abstractmethod
+    def objects(self) -> list:
+        """What a person can see on this robot's desk: ``lilac.world.vocabulary.SceneObject``s, for
+        grounding language (an utterance naming anything else is refused)."""
+
     def track(self, task: str) -> Callable[[], dict[str, bool]] | None:
         """A function returning the task's subtasks now (reach, grasp, transfer, complete), latched
         over the episode, or None when this backend cannot judge them (a real desk has no predicates)."""
