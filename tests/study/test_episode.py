@@ -91,3 +91,5 @@ def test_a_referent_means_the_object_on_the_desk(sim):
     offset = (sim.position("trash_bin") - sim.tcp_pose()[0])[:2] / scale[:2]
     np.testing.assert_allclose(towards["bin"][:2], offset / np.linalg.norm(offset))
     assert np.all(towards["bin"][2:] == 0)  # not the generator's point 22 cm above the bin
+    named = {c.meaning for c, _ in candidates(sim, scale, task="clean-trash") if c.kind == "referential"}
+    assert named <= {"paper", "bin"}  # only what the task is about, not whatever lies ahead

@@ -9,7 +9,9 @@ is misunderstood the operator tries the next. A directional word means the opera
 standing at ``stance`` degrees around the desk (``lilac.language.viewpoint``), its "right" is the
 robot-frame motion ``viewpoint.direction("right", stance)``.
 
-A referent's direction is what a person means by "towards the bin" on a desk: the horizontal
+A person names only the things its task is about (``TASK_REFERENTS``), never the drawer knob
+while throwing paper away because the knob happens to lie ahead. A referent's direction is what a
+person means by "towards the bin" on a desk: the horizontal
 direction from the hand to the object itself. It is not the point the data generator steered its
 correction demonstrations to (``Referent.offset``, e.g. 22 cm above the bin's origin): the person
 does not know how the corrections were demonstrated.
@@ -29,6 +31,16 @@ from lilac.world.sim import DeskSim
 MIN_ALIGNMENT = 0.35  # below this cosine no candidate explains the residual: say nothing
 HEADING = 0.8  # a referent is named only when the wanted motion points at it this closely (cosine)
 NEAR_REFERENT = 0.03  # metres: already over a referent, "towards it" means nothing
+
+
+# What each task is about: the referents a person doing it may name (its object and its target).
+TASK_REFERENTS = {
+    "clean-trash": ("paper", "bin"),
+    "transfer-pen": ("blue marker", "tin"),
+    "open-drawer": ("knob",),
+    "insert-book": ("book", "bookshelf"),
+    "water-plant": ("yellow cup", "bowl"),
+}
 
 
 @dataclass(frozen=True)
@@ -59,8 +71,11 @@ def direction(sim: DeskSim, candidate: Candidate, scale: np.ndarray, stance: flo
     return referent_direction(sim, next(r.target for r in REFERENTS if r.name == candidate.meaning), scale)
 
 
-def candidates(sim: DeskSim, scale: np.ndarray, stance: float = 0.0) -> list[tuple[Candidate, np.ndarray]]:
-    """Every correction the operator could say here, with its unit direction in normalised units."""
+def candidates(
+    sim: DeskSim, scale: np.ndarray, stance: float = 0.0, task: str | None = None
+) -> list[tuple[Candidate, np.ndarray]]:
+    """Every correction the operator could say here (doing ``task``: only its referents), with its
+    unit direction in normalised units."""
     out = []
     for primitive in PRIMITIVES:
         if primitive.name in _DIRECTIONAL:
@@ -68,7 +83,7 @@ def candidates(sim: DeskSim, scale: np.ndarray, stance: float = 0.0) -> list[tup
             candidate = Candidate(primitive.name, "directional", phrasing, opposite(primitive.name))
             out.append((candidate, viewer_direction(primitive.name, stance)))
     for referent in REFERENTS:
-        if referent.name not in _REFERENTIAL:
+        if referent.name not in _REFERENTIAL or (task and referent.name not in TASK_REFERENTS[task]):
             continue
         heading = referent_direction(sim, referent.target, scale)
         if heading is not None:
@@ -77,7 +92,12 @@ def candidates(sim: DeskSim, scale: np.ndarray, stance: float = 0.0) -> list[tup
 
 
 def choose(
-    sim: DeskSim, residual: np.ndarray, want: np.ndarray, scale: np.ndarray, stance: float = 0.0
+    sim: DeskSim,
+    residual: np.ndarray,
+    want: np.ndarray,
+    scale: np.ndarray,
+    stance: float = 0.0,
+    task: str | None = None,
 ) -> Candidate | None:
     """The candidate most aligned with ``residual``, or None if none is close (normalised units).
 
@@ -90,7 +110,7 @@ def choose(
         return None
     scored = [
         (float(direction @ residual) / norm, c)
-        for c, direction in candidates(sim, scale, stance)
+        for c, direction in candidates(sim, scale, stance, task)
         if c.kind == "directional" or (heading > 1e-9 and float(direction @ want) / heading >= HEADING)
     ]
     score, best = max(scored, key=lambda pair: pair[0])

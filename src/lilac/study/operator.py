@@ -124,7 +124,7 @@ def fit(want: np.ndarray, bases: np.ndarray) -> float:
 
 class SimulatedOperator:
     def __init__(self, task: str, seed: int, config: OperatorConfig, speaks: bool):
-        self.config, self.speaks = config, speaks
+        self.config, self.speaks, self.task = config, speaks, task
         self.rng = np.random.default_rng(seed)
         # The operator's idea of the motion: the expert without its demonstration noise, content
         # with a grasp pose a person would accept.
@@ -239,7 +239,7 @@ class SimulatedOperator:
             return []
         if (self._low_fit >= c.patience_ticks or stalled) and self.spoken < c.max_corrections:
             residual = want if stalled else want - bases @ (bases.T @ want)
-            candidate = choose(sim, residual, want, policy.action_scale, c.stance_degrees)
+            candidate = choose(sim, residual, want, policy.action_scale, c.stance_degrees, self.task)
             self._low_fit = 0
             self._path.clear()
             if candidate is not None:

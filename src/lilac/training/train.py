@@ -8,6 +8,7 @@ seen in training). Deterministic by seed on CPU (same thread count).
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -31,6 +32,8 @@ class TrainConfig:
     batch_size: int = 512
     lr: float = 1e-3
     weight_decay: float = 0.01
+    schedule: Literal["constant", "cosine"] = "constant"
+    """Learning rate over training: constant (the paper), or cosine decay after a 5% linear warm-up."""
     val_episodes: int = 5
     """Episodes held out for validation and model selection."""
     seed: int = 21
@@ -137,6 +140,8 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
     model = ImitationPolicy(model_config) if config.model == "imitation" else LatentActionModel(model_config)
     loss_fn = _imitation_loss if config.model == "imitation" else _latent_loss
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    steps = config.epochs * -(-int(is_train.sum()) // config.batch_size)
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _lr_factor(config.schedule, step, steps))
     train_idx = torch.from_numpy(np.flatnonzero(is_train))
     val_idx = torch.from_numpy(np.flatnonzero(~is_train))
     generator = torch.Generator().manual_seed(config.seed)
@@ -157,6 +162,7 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
+            scheduler.step()
             losses.append(loss.item())
         model.eval()
         with torch.no_grad():
@@ -208,6 +214,16 @@ def train(data_dir: str | Path, out: str | Path, config: TrainConfig, encoder=No
     )
     run_dir.plot_losses(out)
     return summary
+
+
+def _lr_factor(schedule: str, step: int, steps: int) -> float:
+    """The learning rate's multiplier at ``step`` of ``steps``."""
+    if schedule == "constant":
+        return 1.0
+    warmup = max(1, int(0.05 * steps))
+    if step < warmup:
+        return (step + 1) / warmup
+    return 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, steps - warmup))))
 
 
 def _z_scale(model, batch_of, train_idx: torch.Tensor) -> list[float]:

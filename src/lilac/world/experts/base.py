@@ -115,8 +115,10 @@ class Expert:
             self.phase = "regrasp"  # closed on nothing, or lost it: open and back off along the approach
             return self.servo(sim, pos - approach * clearance, rot, slow=0.5), GRIPPER_OPEN_CMD
         if opening < GRIPPER_OPEN - 0.01:
+            # Fingers pressed on something (the object, a shelf) open only once the hand backs off.
             self.phase = "opening"
-            return np.zeros(6), GRIPPER_OPEN_CMD
+            tcp, tcp_rot = sim.tcp_pose()
+            return self.servo(sim, tcp - approach * 0.02, tcp_rot, slow=0.25), GRIPPER_OPEN_CMD
         if self.at_pose(sim, pos, rot):
             self.phase = "close"
             return np.zeros(6), GRIPPER_CLOSE
