@@ -39,3 +39,25 @@ def run_study(args: StudyArgs) -> int:
     result = study(args.data, args.out, args.config, runs=args.runs, ray_address=args.ray, progress=not args.json)
     print(json.dumps(result) if args.json else markdown(result) + f"\nwrote {args.out}")
     return 0
+
+
+@dataclass
+class CompareArgs:
+    """Compare two studies of the same scenes episode by episode (paired tests per condition)."""
+
+    before: Annotated[Path, tyro.conf.Positional]
+    """Study directory before the change."""
+    after: Annotated[Path, tyro.conf.Positional]
+    """Study directory after it (same --seed and --episodes)."""
+    conditions: list[str] = field(default_factory=list)
+    """Conditions to compare (default: every one both studies ran)."""
+    json: bool = False
+    """Print the comparison as JSON instead of the markdown tables."""
+
+
+def run_compare(args: CompareArgs) -> int:
+    from lilac.study.compare import compare, markdown
+
+    result = compare(args.before, args.after, args.conditions or None)
+    print(json.dumps(result) if args.json else markdown(result))
+    return 0
