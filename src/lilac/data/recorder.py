@@ -98,7 +98,11 @@ class Recorder:
         """Create a dataset, or open an existing one to append (its state names and robot must match).
 
         ``cameras``: name -> (height, width) of each camera stream of a new dataset; when appending,
-        None takes the dataset's own, anything else must equal them."""
+        None takes the dataset's own, anything else must equal them.
+
+        Opening takes constant time, whatever the dataset's size: the metadata's totals are
+        trusted when a few file checks confirm them. Only after a writer died between committing
+        an episode and updating the metadata are the committed episodes read to recount them."""
         from lilac.data.dataset import committed_episodes, read_info, read_tasks
 
         root = Path(root)
@@ -112,9 +116,18 @@ class Recorder:
                 raise DatasetError(f"{root}: recorded on {info['robot_type']}, not {robot_type}; refusing to append")
             if cameras is not None and _camera_spec(cameras) != schema.cameras_of(info):
                 raise DatasetError(f"{root}: its camera streams are {schema.cameras_of(info)}, not {dict(cameras)}")
-            rows = committed_episodes(root)
             stats_path = root / "meta" / "stats.json"
-            saved = _saved_stats(root, rows, json.loads(stats_path.read_text()) if stats_path.exists() else {})
+            raw_stats = json.loads(stats_path.read_text()) if stats_path.exists() else {}
+            current = _current_stats(root, info, raw_stats)
+            if current is not None:
+                leftover = schema.data_path(info["total_episodes"])
+                if (root / leftover).exists():
+                    warnings.warn(
+                        f"{root}: {leftover} was never committed (writer interrupted); replacing it", stacklevel=2
+                    )
+                return cls(root, state_names, fps, info, read_tasks(root), current)
+            rows = committed_episodes(root)
+            saved = _saved_stats(root, rows, raw_stats)
             rec = cls(root, state_names, fps, info, read_tasks(root), saved)
             rec._info["total_episodes"] = len(rows)
             rec._info["total_frames"] = sum(r["length"] for r in rows)
@@ -358,6 +371,23 @@ def _camera_spec(cameras: dict) -> dict[str, tuple[int, int]]:
             raise DatasetError(f"camera {name!r} {height}x{width}: needs a name without '/' and even positive sides")
         spec[name] = (height, width)
     return spec
+
+
+def _current_stats(root: Path, info: dict, saved: dict) -> dict | None:
+    """The stats to append to if ``info.json``'s totals are what is committed, checked in constant
+    time (the last episode they count is committed, the next one is not, and ``stats.json`` counts
+    their frames); None if they may not be."""
+    total, frames = info.get("total_episodes"), info.get("total_frames")
+    if not isinstance(total, int) or not isinstance(frames, int) or total < 0:
+        return None
+    if total and not (root / schema.episode_path(total - 1)).exists():
+        return None
+    if (root / schema.episode_path(total)).exists():
+        return None
+    parsed = stats.from_json(saved) if saved else {}
+    if parsed is None or int(parsed.get("action", {}).get("count", [0])[0]) != frames:
+        return None
+    return parsed
 
 
 def _saved_stats(root: Path, rows: list[dict], saved: dict) -> dict:

@@ -7,13 +7,20 @@ nothing a client does (typing, a slow network, a stalled page) can block the rob
 any backend of ``lilac.robot`` (the MuJoCo desk by default, a real Franka through franky).
 
 Safety, on top of the backend's envelope (workspace box, per-tick caps, 1 rad/s joint speed):
-- watchdog: no input for ``watchdog_seconds`` and the stick reads zero (and an imitation policy,
-  which moves on its own, is held too: the input stream is its dead man's switch);
+- watchdog: input that *arrived* more than ``watchdog_seconds`` ago is stale and the robot is held
+  (arm and gripper; an imitation policy, which moves on its own, too: the input stream is its dead
+  man's switch). The front end passes each input's arrival time, so input that was read late (a
+  stalled network loop) counts as old as it is, never as fresh;
 - a non-finite stick value is refused and zeroes the stick at once;
-- "stop" holds the robot until the next utterance or reset; ``close()`` holds it for good;
+- "stop" holds the robot (arm and gripper) until the next utterance or reset; ``close()`` for good;
+- the correction stack holds at most ``max_stack`` corrections;
 - a robot fault (a control exception the backend recovered from) holds the robot until the
   stick has been let go; a lost robot holds everything, commits any recording and refuses motion
   until a reset reconnects it.
+
+Nothing slow runs under the session lock the control tick needs: utterances are matched (a
+sentence-encoder pass) before taking it, and record mode opens its dataset and commits episodes
+(file writes, fsyncs, video encoding) outside it.
 """
 
 from __future__ import annotations
@@ -26,8 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
+from lilac.data.recorder import DatasetError
 from lilac.robot.base import Robot, RobotError, make_robot
-from lilac.runtime.recording import Recording
+from lilac.runtime.recording import Finished, Recording, free_space_shortfall
 from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_OPEN_CMD
 from lilac.world.tasks import TASKS, get_task
 
@@ -41,6 +49,15 @@ class SessionConfig:
     """Input older than this is stale: the stick reads zero and the robot holds."""
     arrow_seconds: float = 1.0
     """The drawn control-space arrows show this much motion at full deflection."""
+    max_stack: int = 32
+    """Corrections the stack holds; one more is refused with a reason (pop, or say "start over")."""
+    min_episode_frames: int = 10
+    """Record mode saves no episode shorter than this (a reset storm must not fill the disk)."""
+    min_free_mb: float = 1024.0
+    """Record mode stops (with a message) when the record disk has less free space than this."""
+    record_idle_seconds: float = 5.0
+    """Record mode ends (saves) the episode after the robot has been held this long for want of
+    input (the page left or the person stopped): a new episode starts when input comes back."""
 
 
 class SessionError(ValueError):
@@ -58,7 +75,8 @@ class Session:
         self.lock = threading.RLock()
         self.condition = "lilac" if "lilac" in policies else next(iter(policies))
         self.task, self.seed, self.tick_count = TASKS[0], 0, 0
-        self._z, self._input_at, self._input_seq, self._applied_seq = np.zeros(2), -np.inf, 0, 0
+        self._stick = (np.zeros(2), -np.inf, 0)  # (z, arrival time, seq): replaced whole, so read without the lock
+        self._applied_seq = 0
         self.applied_z = np.zeros(2)  # the stick as the last tick used it (zero when held)
         self._gripper = 0
         self._history: deque[np.ndarray] = deque(maxlen=10)
@@ -66,10 +84,14 @@ class Session:
         self.fault: str | None = None  # why the robot is held by a fault, until the stick is let go
         self.lost: str | None = None  # the robot is gone: why; cleared by a reset that reconnects
         self._recording: Recording | None = None
+        self._unattended = False  # record mode ended an episode for want of input, and input is still gone
         self._track = None
         self.subtasks: dict[str, bool] = {}
         self.messages: deque[str] = deque(maxlen=20)
         self.input_delays: deque[float] = deque(maxlen=3000)  # age (s) of the input each tick acts on
+        # Per tick: (time, whether it commanded motion, TCP position after it): the benchmark's and
+        # tests' record of when the robot was last told to move and when the hand came to rest.
+        self.motion_log: deque[tuple[float, bool, np.ndarray]] = deque(maxlen=600)
         self.last_safety: dict = {}
         self.reset()
 
@@ -83,21 +105,30 @@ class Session:
         return int(self.policy.z_scale.size) if self.policy.kind != "imitation" else 2
 
     # --- requests from the person --------------------------------------------------------------
-    def set_input(self, z, seq: int = 0) -> None:
-        """The stick: numbers in [-1, 1] (clipped into the unit ball), as many as ``stick_axes``."""
+    def set_input(self, z, seq: int = 0, arrived: float | None = None) -> None:
+        """The stick: numbers in [-1, 1] (clipped into the unit ball), as many as ``stick_axes``.
+
+        ``arrived``: when the input arrived (``clock`` time; default now). The watchdog ages input
+        from it, so a caller that read the input late must pass the earlier time. The value is
+        replaced in one assignment, without the lock, so a network thread never waits for a tick.
+        """
         z = np.asarray(z, dtype=float).reshape(-1)
-        with self.lock:
-            if not np.all(np.isfinite(z)):
-                self._z, self._input_at = np.zeros_like(self._z), -np.inf  # hold now, not at the watchdog
-                raise SessionError("the stick must be finite numbers; the robot holds")
-            if z.shape != (self.stick_axes,):
-                raise SessionError(f"the stick sends {self.stick_axes} numbers in {self.condition}, got {z.size}")
-            norm = float(np.linalg.norm(z))
-            self._z = z / norm if norm > 1.0 else z
-            self._input_at, self._input_seq = self.clock(), int(seq)
-            if self.fault and norm < RELEASED:
-                self.messages.append("stick let go: the robot is armed again")
-                self.fault = None
+        if not np.all(np.isfinite(z)):
+            self._stick = (np.zeros(self.stick_axes), -np.inf, self._stick[2])  # hold now, not at the watchdog
+            raise SessionError("the stick must be finite numbers; the robot holds")
+        if z.shape != (self.stick_axes,):
+            raise SessionError(f"the stick sends {self.stick_axes} numbers in {self.condition}, got {z.size}")
+        norm = float(np.linalg.norm(z))
+        self._stick = (z / norm if norm > 1.0 else z, self.clock() if arrived is None else arrived, int(seq))
+        if self.fault and norm < RELEASED:
+            with self.lock:  # only after a fault: re-arming must not race the tick that reports one
+                if self.fault:
+                    self.messages.append("stick let go: the robot is armed again")
+                    self.fault = None
+
+    def release_input(self) -> None:
+        """The input stream ended (its page left): stale at once, so the robot holds on the next tick."""
+        self._stick = (np.zeros_like(self._stick[0]), -np.inf, self._stick[2])
 
     def set_view_yaw(self, degrees: float) -> None:
         """Where the person looks from (``lilac.language.viewpoint``: 0 behind the robot, 180 across
@@ -130,15 +161,30 @@ class Session:
                 reply = match.as_dict()
                 reply.update(accepted=False, reason=f"{self.condition} takes no corrections; switch to lilac")
                 reply["suggestions"] = []
+            elif match.accepted and match.act == "correction" and len(self.policy.stack) >= self.config.max_stack:
+                reply = match.as_dict()
+                reply.update(accepted=False, suggestions=[])
+                reply["reason"] = (
+                    f"the stack is full ({self.config.max_stack} corrections): pop one or say 'start over'"
+                )
             else:
                 match = self.policy.apply(match)
                 reply = match.as_dict()
             if reply["accepted"]:
                 self._stopped = match.act == "stop"
+                if match.act == "instruction" and match.meaning in TASKS and match.meaning != self.task:
+                    self._switch_task(match.meaning)
                 if self._recording:
                     self._recording.language(match, self.policy)
             self.messages.append(_describe(reply))
             return reply
+
+    def _switch_task(self, task: str) -> None:
+        """An instruction for another task selects it: its subtasks are judged from now on (same scene)."""
+        self.task = task
+        self._track = self.robot.track(task)
+        self.subtasks = self._track() if self._track else {}
+        self.messages.append(f"task: {task}")
 
     def pop(self) -> dict:
         with self.lock:
@@ -150,19 +196,23 @@ class Session:
 
     def reset(self, task: str | None = None, seed: int | None = None, condition: str | None = None) -> None:
         """A new episode: the scene of ``seed``, a fresh stack (the instruction is kept if it applies)."""
+        if condition is not None and condition not in self.policies:
+            raise SessionError(f"condition {condition!r} is not loaded; available: {', '.join(self.policies)}")
+        task = get_task(task).name if task is not None else self.task
+        if seed is not None and not 0 <= int(seed) < 2**32:
+            raise SessionError("seed must be in [0, 2**32)")
+        previous = self.policy.instruction
+        carried = self._match_for(condition or self.condition, previous)  # outside the lock: an encoder pass
         with self.lock:
-            if condition is not None and condition not in self.policies:
-                raise SessionError(f"condition {condition!r} is not loaded; available: {', '.join(self.policies)}")
-            task = get_task(task).name if task is not None else self.task
-            if seed is not None and not 0 <= int(seed) < 2**32:
-                raise SessionError("seed must be in [0, 2**32)")
-            self._end_recording()
-            previous = self.policy.instruction
+            finished = self._finish_recording()
+            if self.policy.instruction is not previous:  # changed while matching (a concurrent say)
+                previous = self.policy.instruction
+                carried = self._match_for(condition or self.condition, previous)
             if (condition or self.condition) != self.condition and "kinesthetic" in (condition, self.condition):
                 self.robot.guide(condition == "kinesthetic")  # the arm is free only while teaching by hand
             self.condition = condition or self.condition
-            if self._z.size != self.stick_axes:
-                self._z, self._input_at = np.zeros(self.stick_axes), -np.inf
+            if self._stick[0].size != self.stick_axes:
+                self._stick = (np.zeros(self.stick_axes), -np.inf, self._stick[2])
             self.task, self.seed = task, int(seed) if seed is not None else self.seed
             self.robot.reset(self.seed)  # a lost robot reconnects here, or this raises RobotError
             self.lost = self.fault = None
@@ -170,41 +220,52 @@ class Session:
             self._track = self.robot.track(self.task)
             self.subtasks = self._track() if self._track else {}
             self.policy.instruction, self.policy.stack = None, []
-            if previous is not None:
-                self.policy.say(previous.text)
+            if carried is not None:
+                self.policy.apply(carried)
             self._history.clear()
             self._stopped, self._gripper = False, 0
             if self._recording:
                 self._recording.begin()
+        self._commit(finished)
+
+    def _match_for(self, condition: str, instruction):
+        """``instruction`` matched again by ``condition``'s policy (None if there is none)."""
+        return None if instruction is None else self.policies[condition].index.match(instruction.text)
 
     def start_recording(self, root: str | Path, cameras: dict[str, tuple[int, int]] | None = None) -> None:
         """Record mode into dataset ``root``; ``cameras``: name -> (height, width) streams of a new
         dataset (a simulated desk's cameras; an existing dataset keeps its own)."""
         from lilac.data.recorder import Recorder
 
+        if self._recording is not None:
+            return
+        short = free_space_shortfall(Path(root), self.config.min_free_mb)
+        if short:
+            raise SessionError(f"not recording: {short}")
         sim = getattr(self.robot, "sim", None)  # only a simulated robot has cameras to film with
+        robot = self.robot
+        # Outside the lock: opening reads the dataset's metadata (in constant time, but from disk).
+        recorder = Recorder.open(root, robot.state_names, cameras=cameras, robot_type=robot.robot_type)
+        if recorder.cameras and sim is None:
+            raise SessionError(f"camera streams need a simulated desk; the {robot.name} robot has none")
         with self.lock:
             if self._recording is None:
-                robot = self.robot
-                recorder = Recorder.open(root, robot.state_names, cameras=cameras, robot_type=robot.robot_type)
-                if recorder.cameras and sim is None:
-                    raise SessionError(f"camera streams need a simulated desk; the {robot.name} robot has none")
                 self._recording = Recording(recorder, sim)
-                # Corrections already in force are events from the recording's first frame.
-                self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
+                self._reopen_corrections()
 
     def stop_recording(self) -> int | None:
         """End record mode; returns the index of the episode committed, if any."""
         with self.lock:
             try:
-                return self._end_recording()
+                finished = self._finish_recording()
             finally:
                 if self._recording:
                     self._recording.close()
                 self._recording = None
+        return self._commit(finished)
 
-    def _end_recording(self) -> int | None:
-        """Commit the open recorded episode, if any (record mode stays on)."""
+    def _finish_recording(self) -> Finished | None:
+        """Under the lock: end the open recorded episode, if any, ready to commit (record mode stays on)."""
         if not self._recording:
             return None
         try:
@@ -212,7 +273,34 @@ class Session:
         except RobotError:  # the robot is gone: its last frame has no successor, drop only that one
             self._recording._pending = None
             pose, closed = None, False
-        return self._recording.end(self, pose, closed)
+        return self._recording.finish(self, pose, closed)
+
+    def _commit(self, finished: Finished | None) -> int | None:
+        """Write a finished episode, outside the lock (file writes, fsyncs and video encoding take
+        up to 100s of ms). Too short an episode is dropped, and a disk short of space stops record
+        mode, each with a message saying so."""
+        if finished is None:
+            return None
+        if finished.frames < self.config.min_episode_frames:
+            finished.discard()
+            self.messages.append(
+                f"episode not saved: {finished.frames} frames, under the {self.config.min_episode_frames}-frame minimum"
+            )
+            return None
+        try:
+            index = finished.commit()
+        except (DatasetError, OSError) as exc:  # a full disk, an unwritable folder: say so, keep serving
+            self.messages.append(f"episode not saved: {exc}")
+            return None
+        self.messages.append(f"saved episode {index}")
+        short = free_space_shortfall(finished.recording.recorder.root, self.config.min_free_mb)
+        if short:
+            with self.lock:
+                if self._recording is finished.recording:
+                    self._recording.close()
+                    self._recording = None
+            self.messages.append(f"recording stopped: {short}")
+        return index
 
     def close(self) -> None:
         """Clean stop: hold the robot, commit any recording, refuse further motion."""
@@ -228,7 +316,7 @@ class Session:
 
     # --- the control step -----------------------------------------------------------------------
     def watchdog_tripped(self) -> bool:
-        return self.clock() - self._input_at > self.config.watchdog_seconds
+        return self.clock() - self._stick[1] > self.config.watchdog_seconds
 
     def _held(self) -> bool:
         """Stopped, faulted or stale: the arm holds and gripper presses are dropped."""
@@ -243,33 +331,59 @@ class Session:
                 self._tick()
             except RobotError as exc:
                 self._lose(str(exc))
+                return
+            idle = self._idle_episode()
+        if idle is not None:  # written on its own thread: the control loop never waits for the disk
+            threading.Thread(target=self._commit, args=(idle,), name="lilac-commit", daemon=True).start()
+
+    def _idle_episode(self) -> Finished | None:
+        """Under the lock: the recorded episode, finished, once input has been gone for
+        ``record_idle_seconds`` (an unattended episode must not keep recording a still robot)."""
+        stale_for = self.clock() - self._stick[1] - self.config.watchdog_seconds
+        if not self._recording or not self._recording.frames or stale_for < self.config.record_idle_seconds:
+            return None
+        self.messages.append(f"no input for {stale_for + self.config.watchdog_seconds:.0f} s: episode ended")
+        finished = self._finish_recording()
+        self._recording.begin()
+        self._reopen_corrections()
+        self._unattended = True  # nothing is recorded until input comes back
+        return finished
+
+    def _reopen_corrections(self) -> None:
+        """Corrections already in force are events from the new recorded episode's first frame."""
+        self._recording.open_corrections += [(m.text, m.kind or "directional", 0) for m in self.policy.stack]
 
     def _tick(self) -> None:
         robot = self.robot
         state = robot.state()
         self._history.append(state)
+        z, arrived, seq = self._stick
+        now = self.clock()
         ready, held = robot.ready, self._held()
         moving = ready and not held and self.policy.current is not None
         action = np.zeros(7)
-        self.applied_z = np.zeros_like(self._z)
+        self.applied_z = np.zeros_like(z)
         if moving:
-            self.applied_z = self._z.copy()
+            self.applied_z = z.copy()
             if self.policy.kind == "imitation":
                 action = self.policy.act(np.stack(self._history))
             else:
-                action = self.policy.act(state, self._z)
+                action = self.policy.act(state, z)
         action[6] = self._gripper or (action[6] if self.policy.kind == "imitation" else 0)
         self._gripper = 0
-        if moving and self._input_seq != self._applied_seq:
-            self.input_delays.append(self.clock() - self._input_at)
-            self._applied_seq = self._input_seq
-        if self._recording and ready:  # a homing arm is not demonstrating anything
+        if moving and seq != self._applied_seq:
+            self.input_delays.append(now - arrived)
+            self._applied_seq = seq
+        self._unattended = self._unattended and self.watchdog_tripped()  # input is back: record again
+        if self._recording and ready and not self._unattended:  # a homing or unattended arm shows nothing
             self._recording.frame(self, state, robot.tcp_pose(), robot.gripper_closed)
         if held and ready:
             robot.hold()
             report = {"safety": {}}
+            action = np.zeros(7)  # hold means hold: nothing commanded, a gripper press dropped
         else:  # moving, idle before an instruction (the gripper still works), or homing
             report = robot.step(action)
+        self.motion_log.append((now, bool(np.any(action != 0.0)), robot.tcp_pose()[0]))
         self.tick_count += 1
         self.last_safety = report["safety"]
         if report.get("fault"):
@@ -283,7 +397,7 @@ class Session:
         self.lost = reason
         self.messages.append(f"robot lost: {reason}; reset to reconnect")
         try:
-            self._end_recording()
+            self._commit(self._finish_recording())  # under the lock here: the robot is gone anyway
         except Exception as exc:  # keep the server up whatever the dataset says
             self.messages.append(f"recording not committed: {exc}")
 
@@ -319,7 +433,7 @@ class Session:
                 "stack": [m.text for m in policy.stack],
                 "understood": [m.exemplar for m in policy.stack],
                 "axes": self.axes(),
-                "z": self._z.round(3).tolist(),
+                "z": self._stick[0].round(3).tolist(),
                 "applied_input": self._applied_seq,
                 "watchdog": self.watchdog_tripped(),
                 "stopped": self._stopped,
