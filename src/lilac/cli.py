@@ -25,6 +25,7 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("info",): (train_commands.InfoArgs, train_commands.run_info),
     ("study",): (study_commands.StudyArgs, study_commands.run_study),
     ("study", "compare"): (study_commands.CompareArgs, study_commands.run_compare),
+    ("study", "combine"): (study_commands.CombineArgs, study_commands.run_combine),
     ("serve",): (app_commands.ServeArgs, app_commands.serve),
     ("demo",): (app_commands.DemoArgs, app_commands.demo),
     ("world", "check"): (world_commands.CheckArgs, world_commands.check),

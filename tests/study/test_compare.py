@@ -1,11 +1,14 @@
 """Two studies compared episode by episode: pairing by scene, the tests, the refusals."""
 
 import json
+from dataclasses import replace
 
 import pytest
 
 from lilac.cli import main
-from lilac.study.compare import compare
+from lilac.study.compare import combine, compare
+from lilac.study.protocol import StudyConfig
+from lilac.study.study import run_study
 from lilac.world.tasks import SUBTASKS
 
 
@@ -58,3 +61,23 @@ def test_refuses_studies_that_share_no_scene_or_time_limit(tmp_path, capsys):
         compare(a, a, ["lila"])
     assert main(["study", "compare", str(a), str(tmp_path / "missing")]) == 2
     assert "episodes.jsonl: missing" in capsys.readouterr().err
+
+
+def test_combined_studies_equal_one_study_of_both_conditions(tiny_dataset, tiny_runs, tmp_path, monkeypatch):
+    monkeypatch.setenv("LILAC_CACHE", str(tmp_path / "cache"))
+    tiny = StudyConfig(episodes=1, tasks=("open-drawer",), max_seconds=2.0, workers=1, videos=0)
+    both = run_study(
+        tiny_dataset, tmp_path / "both", replace(tiny, conditions=("lila", "lilac")), runs=tiny_runs, progress=False
+    )
+    for name in ("lila", "lilac"):
+        run_study(tiny_dataset, tmp_path / name, replace(tiny, conditions=(name,)), runs=tiny_runs, progress=False)
+    combined = combine([tmp_path / "lila", tmp_path / "lilac"], tmp_path / "combined")
+    assert combined["conditions"] == both["conditions"] and combined["tests"] == both["tests"]
+    assert (tmp_path / "combined" / "results.md").read_text() == (tmp_path / "both" / "results.md").read_text()
+    with pytest.raises(ValueError, match="more than one study"):
+        combine([tmp_path / "lila", tmp_path / "both"], tmp_path / "twice")
+    run_study(
+        tiny_dataset, tmp_path / "other", replace(tiny, conditions=("lila",), seed=1), runs=tiny_runs, progress=False
+    )
+    with pytest.raises(ValueError, match="differs in .*seed"):
+        combine([tmp_path / "other", tmp_path / "lilac"], tmp_path / "mixed")

@@ -61,3 +61,21 @@ def run_compare(args: CompareArgs) -> int:
     result = compare(args.before, args.after, args.conditions or None)
     print(json.dumps(result) if args.json else markdown(result))
     return 0
+
+
+@dataclass
+class CombineArgs:
+    """Combine studies that ran different conditions on the same scenes into one (tables, paired tests, H1)."""
+
+    studies: Annotated[list[Path], tyro.conf.Positional]
+    """Study directories (same data, seed, episodes, tasks, time limit and operator preset)."""
+    out: Path = Path("out/study")
+    """Where to write the combined episodes.jsonl, results.json and results.md."""
+
+
+def run_combine(args: CombineArgs) -> int:
+    from lilac.study.compare import combine
+    from lilac.study.report import markdown
+
+    print(markdown(combine(args.studies, args.out)) + f"\nwrote {args.out}")
+    return 0

@@ -1,6 +1,8 @@
-"""Two studies of the same scenes, compared episode by episode: what a change to the code did.
+"""Studies of the same scenes: compared episode by episode (what a change to the code did), or
+combined into one study (conditions run separately, e.g. one at a time on a shared machine).
 
     lilac study compare out/study-before out/study-after
+    lilac study combine out/study-lila-lilac out/study-imitation --out out/study
 
 A change to the operator, the data or the training is measured by running the study before and
 after it on the same held-out scenes (the same study seed) and pairing each condition's episodes
@@ -16,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lilac.study import stats
+from lilac.data.recorder import atomic_write_bytes
+from lilac.study import report, stats
 from lilac.world.tasks import SUBTASKS
 
 
@@ -100,3 +103,36 @@ def markdown(result: dict) -> str:
             f"| {t['condition']} | {t['measure']} | {a_only} | {b_only} | {change} | {t['p']:.3g} | {t['p_holm']:.3g} |"
         )
     return "\n".join(lines) + "\n"
+
+
+# Settings that must agree for episodes of separate studies to be one study's.
+SAME_STUDY = ("episodes", "tasks", "max_seconds", "seed", "preset", "data_fingerprint", "scene_seeds")
+
+
+def combine(studies: list[Path], out: Path) -> dict:
+    """One study's results from separate runs of its conditions on the same scenes and data."""
+    if len(studies) < 2:
+        raise ValueError("combine needs at least two study directories")
+    settings, records = [], []
+    for study in studies:
+        path = study / "results.json"
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: missing (not a finished study directory)")
+        settings.append(json.loads(path.read_text())["config"])
+        records += read_study(study)[0]
+    first = settings[0]
+    for study, other in zip(studies[1:], settings[1:], strict=True):
+        differ = [k for k in SAME_STUDY if other.get(k) != first.get(k)]
+        if differ:
+            raise ValueError(f"{study}: not the same study as {studies[0]} (differs in {', '.join(differ)})")
+    names = [c for s in settings for c in s["conditions"]]
+    if len(set(names)) < len(names):
+        raise ValueError(f"a condition is in more than one study: {', '.join(names)}")
+    merged = {**first, "conditions": names, "runs": {k: v for s in settings for k, v in s["runs"].items()}}
+    merged["combined_from"] = [str(s) for s in studies]
+    result = report.results(records, names, list(first["tasks"]), merged)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in records).encode())
+    atomic_write_bytes(out / "results.json", json.dumps(result, indent=2).encode())
+    atomic_write_bytes(out / "results.md", report.markdown(result).encode())
+    return result
