@@ -75,3 +75,44 @@ def test_bad_configs_are_refused():
         ModelConfig(kind="gpt")
     with pytest.raises(ValueError, match="latent_dim"):
         ModelConfig(latent_dim=7)
+
+
+def test_a_correction_space_holds_its_second_axis_still():
+    model = LatentActionModel(ModelConfig(kind="lilac", correction_axes=1)).eval()
+    state, language, z = _inputs()
+    correction = torch.arange(16) % 2 == 0
+    gamma, beta = model.film(language)
+    h, zc, mask = model.encode(state, gamma, beta, torch.ones(16), torch.randn(16, 6), correction)
+    basis = model.bases(h, mask)
+    assert (basis[correction, :, 1] == 0).all() and (zc[correction, 1] == 0).all()
+    torch.testing.assert_close(basis[~correction].transpose(1, 2) @ basis[~correction], torch.eye(2).expand(8, 2, 2))
+    moved = model(state, language, torch.ones(16), torch.tensor([[0.0, 1.0]]).expand(16, 2), correction)
+    assert moved[correction].abs().max() == 0 and moved[~correction].norm(dim=1).min() > 0
+    paper = LatentActionModel(ModelConfig(kind="lilac"))
+    assert paper.axes_mask(correction) is None
+
+
+def test_hand_relative_state_features():
+    from lilac.models.layers import hand_relative
+
+    state = torch.zeros(2, 56)
+    state[:, 7:10] = torch.tensor([0.5, 0.1, 0.2])
+    state[:, 14:17] = torch.tensor([0.6, 0.1, 0.0])  # the first object
+    features = hand_relative(state)
+    assert features.shape == (2, 56 + 42)
+    torch.testing.assert_close(features[:, 56:59], torch.tensor([[0.1, 0.0, -0.2]] * 2))
+    model = LatentActionModel(ModelConfig(kind="lilac", hand_relative=True)).eval()
+    state, language, z = _inputs()
+    assert model(state, language, torch.ones(16), z).shape == (16, 6)
+    with pytest.raises(ValueError, match="xyz triples"):
+        LatentActionModel(ModelConfig(state_dim=15, hand_relative=True))
+
+
+def test_imitation_pools_the_history_apart_from_language():
+    torch.manual_seed(2)
+    model = ImitationPolicy(ModelConfig(kind="imitation")).eval()
+    history, valid, language = torch.randn(3, 10, 56), torch.ones(3, 10, dtype=torch.bool), torch.randn(3, 384)
+    action, logits = model(history, valid, language)
+    again = model.decode(model.pool(history, valid), *model.film(language))
+    torch.testing.assert_close(action, again[0])
+    torch.testing.assert_close(logits, again[1])

@@ -37,7 +37,8 @@ def test_lilac_overfits_a_tiny_dataset(tiny_dataset, encoder, tmp_path):
     )
     epochs = [json.loads(line) for line in (tmp_path / "r" / "metrics.jsonl").read_text().splitlines()]
     assert epochs[-1]["train_loss"] < 0.2 * epochs[0]["train_loss"]
-    assert summary["best_epoch"] > 10
+    # Validation holds out a demo of a task that has only one: it improves, then overfitting sets in.
+    assert summary["val_loss"] < 0.7 * epochs[0]["val_loss"] and summary["best_epoch"] > 0
 
 
 def test_training_is_deterministic_by_seed(tiny_dataset, encoder, tmp_path):
@@ -114,3 +115,31 @@ def test_training_on_several_datasets_together(tiny_dataset, encoder, tmp_path):
     summary = train([tiny_dataset, tiny_dataset], tmp_path / "run", QUICK, encoder=encoder, progress=False)
     assert summary["train_samples"] + summary["val_samples"] > 1.9 * len(one.states)
     assert len(summary["dataset"]["path"]) == 2 and summary["dataset"]["fingerprint"] == both.fingerprint()
+
+
+def test_validation_is_stratified_demonstrations_included(tiny_dataset):
+    from lilac.data.dataset import load
+    from lilac.training.samples import split_episodes
+
+    data = load(tiny_dataset)
+    rows = {row["episode_index"]: row for row in data.episodes}
+    for seed in range(6):
+        train_eps, val = split_episodes(data, 4, seed)
+        assert len(val) == 4 and not train_eps & val and train_eps | val == set(rows)
+        demos = [rows[i] for i in val if rows[i]["source"] == "demo"]
+        corrections = [rows[i] for i in val if rows[i]["source"] == "correction"]
+        assert demos and corrections  # model selection sees both kinds of training sample
+        tasks = [json.loads(r["origin"])["task"] for r in demos]
+        assert len(set(tasks)) == len(tasks)  # spread over tasks before any repeats
+        assert split_episodes(data, 4, seed) == (train_eps, val)
+
+
+def test_the_paper_preset_is_one_flag_and_other_flags_still_change_it(tiny_dataset, tmp_path, capsys):
+    from lilac.cli import main
+
+    common = ["train", "--data", str(tiny_dataset), "--epochs", "1", "--val-episodes", "2", "--json"]
+    assert main([*common, "--preset", "paper", "--out", str(tmp_path / "paper"), "--hand-relative"]) == 0
+    trained = read_config(tmp_path / "paper")["train"]
+    assert trained["correction_axes"] is None and trained["hand_relative"] is True  # the flag won
+    assert main([*common, "--preset", "heroic", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown preset 'heroic'" in capsys.readouterr().err

@@ -6,12 +6,12 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
 from lilac.commands.output import lines
-from lilac.data.generate import GenerateConfig, generate
+from lilac.data.generate import PRESETS, GenerateConfig, generate
 
 
 @dataclass
@@ -20,6 +20,8 @@ class GenerateArgs:
 
     out: Path = Path("out/data")
     """Dataset directory to create (must not exist, or be empty)."""
+    preset: Literal["lilac", "paper"] = "lilac"
+    """Named configuration the other options start from: lilac (this project's) or paper (the paper's data)."""
     config: Annotated[GenerateConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=GenerateConfig)
     json: bool = False
     """Print the summary as JSON."""
@@ -88,6 +90,12 @@ class InfoArgs:
     """Print one JSON object."""
 
 
+def preset_args(name: str) -> GenerateArgs:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {', '.join(PRESETS)}")
+    return GenerateArgs(preset=name, config=PRESETS[name])
+
+
 def run_generate(args: GenerateArgs) -> int:
     from tqdm import tqdm
 
@@ -98,7 +106,12 @@ def run_generate(args: GenerateArgs) -> int:
         raise ValueError(f"{args.out} exists and is not empty; choose a new --out")
     from lilac.data.generate import TASKS
 
-    with tqdm(total=len(TASKS) * config.demos_per_task, desc="demos", unit="demo", disable=args.json) as bar:
+    with tqdm(
+        total=len(TASKS) * config.demos_per_task,
+        desc="demos",
+        unit="demo",
+        disable=args.json,
+    ) as bar:
         summary = generate(args.out, config, progress=bar.update)
     print(json.dumps(summary) if args.json else f"wrote {args.out}\n" + lines(summary))
     return 0 if not summary["failed"] else 1

@@ -5,12 +5,12 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
 from lilac.commands.output import lines
-from lilac.training.train import TrainConfig
+from lilac.training.train import PRESETS, TrainConfig
 
 
 @dataclass
@@ -23,6 +23,8 @@ class TrainArgs:
     """Run directory to write (default: out/runs/MODEL). It must not exist or be empty, unless --force."""
     force: bool = False
     """Replace an existing run at --out (only once the new one is complete)."""
+    preset: Literal["lilac", "paper"] = "lilac"
+    """Named configuration the other options start from: lilac (this project's) or paper (the paper's)."""
     config: Annotated[TrainConfig, tyro.conf.OmitArgPrefixes] = field(default_factory=TrainConfig)
     json: bool = False
     """Print the summary as JSON."""
@@ -36,6 +38,12 @@ class InfoArgs:
     """Run directory (also accepted as the first argument: `lilac info RUN`)."""
     json: bool = False
     """Print one JSON object."""
+
+
+def preset_args(name: str) -> TrainArgs:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {', '.join(PRESETS)}")
+    return TrainArgs(preset=name, config=PRESETS[name])
 
 
 def run_train(args: TrainArgs) -> int:

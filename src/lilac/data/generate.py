@@ -7,6 +7,13 @@ directional primitive (constant motion along one end-effector axis) or a referen
 named object). Every episode's action is the end-effector delta actually achieved between
 consecutive frames, whatever was commanded.
 
+Pushed demos (DART, Laskey et al. 2017): a share of the demonstrations is executed with pushes
+injected into the expert's motion, so the hand drifts where a person steering a 2-axis space
+drifts (off the approach line, too high, turned), and each frame is labelled with what the expert
+does from there: the delta its own, push-free action achieves from that state (simulated from a
+snapshot, then undone). Their ``origin`` says ``"pushed": true``; their actions are not the
+deltas between their frames. Corrections start from pushed demos too.
+
 Camera streams (``cameras``): each worker renders the scene's cameras offscreen at every frame it
 keeps, from the simulator state the frame records, and encodes them as it goes; the encoded MP4s
 travel back with the episode and are attached to it by the recorder.
@@ -23,7 +30,7 @@ import json
 import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -60,6 +67,15 @@ class GenerateConfig:
     """Metres per tick of a translating correction (0.12 m/s)."""
     correction_turn: float = 0.04
     """Radians per tick of a rotating correction."""
+    approach_cone: float = 0.0
+    """The demonstrator's approach to a grasp: sideways offset it corrects on the way per metre still to
+    descend (0: down its approach line only, back to the point above when off it; the first release)."""
+    pushed_fraction: float = 0.0
+    """Share of each task's demonstrations executed with pushes injected (DART style); 0: the paper's data."""
+    push_fraction: float = 0.6
+    """Size of a push: its motion per tick as a fraction of the expert's speed (and turn speed)."""
+    push_ticks: tuple[int, int] = (3, 8)
+    """Length range of a push (ticks); a push starts on 1 tick in 8 when none is under way."""
     workers: int = 0
     """Worker processes (0: one per core)."""
     cameras: tuple[str, ...] = ()
@@ -77,6 +93,12 @@ class GenerateConfig:
     @property
     def camera_spec(self) -> dict[str, tuple[int, int]]:
         return {name: (self.camera_height, self.camera_width) for name in self.cameras}
+
+
+# The paper's data (and this package's first release): no pushed demonstrations, the demonstrator
+# down its approach line only. ``lilac data generate --preset paper``.
+PAPER: dict[str, object] = {"approach_cone": 0.0, "pushed_fraction": 0.0}
+PRESETS: dict[str, GenerateConfig] = {"lilac": GenerateConfig(), "paper": replace(GenerateConfig(), **PAPER)}
 
 
 @dataclass
@@ -177,33 +199,73 @@ def _corrections_for(demo_id: int, n_demos: int, config: GenerateConfig) -> list
     return [job for j, job in enumerate(every) if j % n_demos == demo_id]
 
 
+def pushed(config: GenerateConfig, repeat: int) -> bool:
+    """Whether demo ``repeat`` of a task is a pushed one: the last ``pushed_fraction`` of them."""
+    return repeat >= config.demos_per_task - int(config.pushed_fraction * config.demos_per_task + 0.5)
+
+
+class _Pushes:
+    """The injected noise of a pushed demo: now and then a push in a random direction for a few ticks."""
+
+    START_PROBABILITY = 1 / 8
+
+    def __init__(self, rng: np.random.Generator, config: GenerateConfig, speed: float, turn: float):
+        self.rng, self.config, self.speed, self.turn = rng, config, speed, turn
+        self.left, self.push = 0, np.zeros(6)
+
+    def __call__(self) -> np.ndarray:
+        if self.left == 0 and self.rng.random() < self.START_PROBABILITY:
+            self.left = int(self.rng.integers(self.config.push_ticks[0], self.config.push_ticks[1] + 1))
+            move, turn = self.rng.normal(size=3), self.rng.normal(size=3)
+            size = self.config.push_fraction
+            self.push = np.concatenate(
+                [move / np.linalg.norm(move) * size * self.speed, turn / np.linalg.norm(turn) * size * self.turn]
+            )
+        if self.left == 0:
+            return np.zeros(6)
+        self.left -= 1
+        return self.push
+
+
 def run_demo_job(args: tuple[GenerateConfig, int, int]) -> tuple[list[Segment], str | None]:
-    """One demo (task index, repeat) and its corrections, simulated from scratch."""
-    from lilac.world.experts import make_expert
+    """One demo (task index, repeat) and the corrections that start from it, simulated from scratch."""
+    from lilac.world.experts import ExpertConfig, make_expert
     from lilac.world.sim import process_sim
     from lilac.world.tasks import SubtaskTracker
 
     config, task_id, repeat = args
     task = TASKS[task_id]
     n_demos = len(TASKS) * config.demos_per_task
-    demo_id = task_id * config.demos_per_task + repeat
+    demo_id, noisy = task_id * config.demos_per_task + repeat, pushed(config, repeat)
     rng = np.random.default_rng(_seed(config.seed, 1, demo_id))
     scene = _seed(config.seed, 2, demo_id)
     phrasings = list(rng.choice(INSTRUCTIONS[task], size=config.instructions_per_demo, replace=False))
-    demo = Segment("demo", task, scene, phrasings, origin={"task": task, "demo": demo_id})
+    origin = {"task": task, "demo": demo_id, **({"pushed": True} if noisy else {})}
+    demo = Segment("demo", task, scene, phrasings, origin=origin)
     sim = process_sim()
     rig = _process_rig(tuple(config.cameras), config.camera_height, config.camera_width)
     sim.reset(scene)
-    expert = make_expert(task, seed=_seed(config.seed, 3, demo_id))
+    expert = make_expert(
+        task, seed=_seed(config.seed, 3, demo_id), config=ExpertConfig(approach_cone=config.approach_cone)
+    )
     tracker, taker, snapshots = SubtaskTracker(task), _Taker(sim, demo, rig), []
+    pushes = _Pushes(rng, config, expert.config.speed * expert.pace, expert.config.turn_speed * expert.pace)
     for _ in range(int(config.max_demo_seconds * 10)):
         snapshots.append(sim.snapshot())
-        taker.step(expert.act(sim))
+        action = expert.act(sim)
+        if noisy:  # label: what the expert's own action achieves from here; then the pushed one runs
+            taker.step(action)
+            sim.restore(snapshots[-1])
+            action[:6] += pushes()
+            sim.step(action)
+        else:
+            taker.step(action)
         if tracker.update(sim)["complete"]:
             break
     else:
         taker.drop()
-        return [], f"{task} demo {repeat} (scene {scene}) did not complete in {config.max_demo_seconds} s"
+        kind = "pushed demo" if noisy else "demo"
+        return [], f"{task} {kind} {repeat} (scene {scene}) did not complete in {config.max_demo_seconds} s"
     segments = [taker.keep()]
     lo, hi = (int(s * 10) for s in config.correction_seconds)
     for kind, which, r in _corrections_for(demo_id, n_demos, config):

@@ -8,9 +8,10 @@ seen in training). Deterministic by seed on CPU (same thread count).
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Literal
 
@@ -32,6 +33,8 @@ class TrainConfig:
     batch_size: int = 512
     lr: float = 1e-3
     weight_decay: float = 0.01
+    schedule: Literal["constant", "cosine"] = "constant"
+    """Learning rate over training: constant (the paper), or cosine decay after a 5% linear warm-up."""
     val_episodes: int = 5
     """Episodes held out for validation and model selection."""
     seed: int = 21
@@ -41,12 +44,25 @@ class TrainConfig:
     """Joystick axes (latent models)."""
     labeler: Literal["offline", "manual", "llm"] = "offline"
     """Who labels alpha for each exemplar: offline, manual (the dataset's true kinds) or llm."""
+    correction_axes: int | None = None
+    """Latent models: stick axes of a correction's space (its demonstrations move one way); None: all, as
+    the paper (1 measured worse in the study: docs/study.md)."""
+    hand_relative: bool = False
+    """Append each object's position relative to the hand to the state features (the paper: absolute only)."""
+    threads: int = 1
+    """Torch threads. The models are small: a second thread mostly waits (on shared cores, 20x slower)."""
+
+
+# The paper's training (section 5; and this package's first release): a correction's space keeps
+# both free columns, absolute state features only. ``lilac train --preset paper``.
+PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False}
+PRESETS: dict[str, TrainConfig] = {"lilac": TrainConfig(), "paper": replace(TrainConfig(), **PAPER)}
 
 
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
-    state, (table, utt), alpha, action = batch
+    state, (table, utt), alpha, action, correction = batch
     gamma, beta = model.film(table)  # once per distinct utterance, then gathered
-    recon, basis = model.reconstruct_filmed(state, gamma[utt], beta[utt], alpha, action)
+    recon, basis = model.reconstruct_filmed(state, gamma[utt], beta[utt], alpha, action, correction)
     loss = ((recon - action) ** 2).sum(-1).mean()
     # How well the demonstrated action fits in the space at all: cos(a, B B^T a).
     projected = (basis @ (basis.transpose(1, 2) @ action.unsqueeze(-1))).squeeze(-1)
@@ -55,8 +71,12 @@ def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def _imitation_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
-    history, valid, language, action, gripper = batch
-    pred, logits = model(history, valid, language)
+    # The history is pooled once per distinct frame (a demo frame is paired with several
+    # instructions), and FiLM once per distinct utterance; both are then gathered per sample.
+    (history, frame), (table, utt), action, gripper = batch
+    gamma, beta = model.film(table)
+    pooled = model.pool(history, torch.ones(history.shape[:2], dtype=torch.bool))
+    pred, logits = model.decode(pooled[frame], gamma[utt], beta[utt])
     loss = ((pred - action) ** 2).sum(-1).mean() + nn.functional.cross_entropy(logits, gripper)
     return loss, nn.functional.cosine_similarity(pred, action, dim=-1, eps=1e-8)
 
@@ -101,6 +121,7 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
 
     torch.manual_seed(config.seed)
     torch.use_deterministic_algorithms(True)
+    torch.set_num_threads(config.threads)
     start = time.perf_counter()
     roots = [Path(data_dir)] if isinstance(data_dir, str | Path) else [Path(d) for d in data_dir]
     data = combine(roots)
@@ -121,6 +142,8 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
         state_dim=len(data.state_names),
         language_dim=embeddings.shape[1],
         latent_dim=config.latent_dim,
+        correction_axes=config.correction_axes if config.model != "imitation" else None,
+        hand_relative=config.hand_relative,
     )
     samples = build_samples(data, index, model_config.history)
     train_eps, val_eps = split_episodes(data, config.val_episodes, config.seed)
@@ -130,6 +153,7 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
 
     lang = torch.from_numpy(embeddings)
     alpha_table = torch.tensor([e.alpha for e in exemplars], dtype=torch.float32)
+    correction_table = torch.tensor([e.kind != "instruction" for e in exemplars])
     frames = torch.from_numpy(data.states)
     tensors = {
         "state": torch.from_numpy(samples.states),
@@ -142,10 +166,9 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     def batch_of(idx: torch.Tensor):
         utt = tensors["utt"][idx]
         if config.model == "imitation":
-            hist = tensors["history"][idx]
-            valid = torch.ones_like(hist, dtype=torch.bool)
-            return frames[hist], valid, lang[utt], tensors["action"][idx], tensors["gripper"][idx]
-        return tensors["state"][idx], (lang, utt), alpha_table[utt], tensors["action"][idx]
+            hist, frame = torch.unique(tensors["history"][idx], dim=0, return_inverse=True)
+            return (frames[hist], frame), (lang, utt), tensors["action"][idx], tensors["gripper"][idx]
+        return tensors["state"][idx], (lang, utt), alpha_table[utt], tensors["action"][idx], correction_table[utt]
 
     from lilac.models.imitation import ImitationPolicy
     from lilac.models.lilac import LatentActionModel
@@ -153,6 +176,8 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     model = ImitationPolicy(model_config) if config.model == "imitation" else LatentActionModel(model_config)
     loss_fn = _imitation_loss if config.model == "imitation" else _latent_loss
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    steps = config.epochs * -(-int(is_train.sum()) // config.batch_size)
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _lr_factor(config.schedule, step, steps))
     train_idx = torch.from_numpy(np.flatnonzero(is_train))
     val_idx = torch.from_numpy(np.flatnonzero(~is_train))
     generator = torch.Generator().manual_seed(config.seed)
@@ -162,12 +187,16 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     for epoch in tqdm(range(config.epochs), desc=f"train {config.model}", unit="epoch", disable=not progress):
         model.train()
         order = train_idx[torch.randperm(len(train_idx), generator=generator)]
+        if config.model == "imitation":  # a frame's pairs side by side, so a batch pools each frame once
+            key = torch.rand(len(frames), generator=generator)[tensors["history"][order, -1]]
+            order = order[torch.sort(key, stable=True).indices]
         losses = []
         for i in range(0, len(order), config.batch_size):
             loss, _ = loss_fn(model, batch_of(order[i : i + config.batch_size]))
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
+            scheduler.step()
             losses.append(loss.item())
         model.eval()
         with torch.no_grad():
@@ -224,14 +253,25 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     return summary
 
 
+def _lr_factor(schedule: str, step: int, steps: int) -> float:
+    """The learning rate's multiplier at ``step`` of ``steps``."""
+    if schedule == "constant":
+        return 1.0
+    warmup = max(1, int(0.05 * steps))
+    if step < warmup:
+        return (step + 1) / warmup
+    return 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, steps - warmup))))
+
+
 def _z_scale(model, batch_of, train_idx: torch.Tensor) -> list[float]:
     """Per-axis 95th percentile of |z| on the training data: a full joystick deflection."""
     model.eval()
     with torch.no_grad():
-        state, (table, utt), alpha, action = batch_of(train_idx)
+        state, (table, utt), alpha, action, correction = batch_of(train_idx)
         gamma, beta = model.film(table)
-        z = model.compress(torch.cat([model.fuse(state, alpha, gamma[utt], beta[utt]), action], dim=-1))
-    return [float(v) for v in torch.quantile(z.abs(), 0.95, dim=0).clamp(min=1e-3)]
+        _, z, mask = model.encode(state, gamma[utt], beta[utt], alpha, action, correction)
+    live = torch.ones_like(z, dtype=torch.bool) if mask is None else mask.bool()
+    return [float(torch.quantile(z[live[:, i], i].abs(), 0.95).clamp(min=1e-3)) for i in range(z.shape[1])]
 
 
 def _label(exemplars, labeler: str, encoder) -> list[float]:
