@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.lilac-installed
 OUT ?= out
 
-.PHONY: setup demo pipeline study test test-all lint bench clean
+.PHONY: setup demo pipeline study test test-slow test-all lint bench clean
 
 $(STAMP): pyproject.toml scripts/system-deps.sh
 	bash scripts/system-deps.sh
@@ -42,6 +42,10 @@ study: setup
 
 test: setup
 	$(PY) -m pytest -q
+
+# The end-to-end checks that take minutes each (the default run leaves them out; CI runs both).
+test-slow: setup
+	$(PY) -m pytest -q -m slow
 
 test-all: setup
 	$(PY) -m pytest -q -m "slow or not slow"

@@ -78,7 +78,8 @@ def test_study_messages_are_validated_rate_limited_and_only_the_plans_conditions
             for _ in range(40):
                 await page.send({"type": "study", "action": "show"})
             assert await page.closed()
-            assert "too many messages" in page.ws.close_reason
+            # a flood is cut off by the rate limit or, on a loaded loop, by the request queue first
+            assert any(reason in page.ws.close_reason for reason in ("too many messages", "requests waiting"))
 
         async with Page.open(served) as controller, Page.open(served) as watcher:
             await watcher.next("hello")

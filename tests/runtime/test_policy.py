@@ -27,9 +27,9 @@ def test_stack_push_pop_and_actions(policy, sim):
     match = policy.push("a bit to the left")
     assert match.accepted and policy.current is match
     assert not np.allclose(policy.act(state, [1.0, 0.0]), base)
-    correction = policy.bases(state)  # a one-direction correction: one axis, the other held still
-    assert np.linalg.norm(correction[:, 0]) == pytest.approx(1.0) and np.all(correction[:, 1] == 0)
-    np.testing.assert_array_equal(policy.act(state, [0.0, 1.0]), np.zeros(7))
+    correction = policy.bases(state)  # the paper's correction space: two free, orthonormal columns
+    np.testing.assert_allclose(correction.T @ correction, np.eye(2), atol=1e-5)
+    assert not np.allclose(correction, b)
     np.testing.assert_allclose(policy.bases(state, policy.instruction), b)  # the instruction's space asked for
     assert not policy.push("what's the weather like").accepted and len(policy.stack) == 1
     policy.pop()

@@ -50,6 +50,7 @@ def test_runs_trained_on_other_data_are_refused(tiny_dataset, tiny_runs, tmp_pat
         run_study(tiny_dataset, tmp_path / "out", TINY, runs=runs, progress=False)
 
 
+@pytest.mark.slow  # starts a local Ray cluster: a minute or more
 def test_cli_study_on_a_process_pool_and_on_ray(tiny_dataset, tiny_runs, tmp_path, capsys, cache):
     pytest.importorskip("ray")
     common = ["study", "--data", str(tiny_dataset), "--runs", str(tiny_runs), "--episodes", "1"]

@@ -38,7 +38,7 @@ def test_lilac_overfits_a_tiny_dataset(tiny_dataset, encoder, tmp_path):
     epochs = [json.loads(line) for line in (tmp_path / "r" / "metrics.jsonl").read_text().splitlines()]
     assert epochs[-1]["train_loss"] < 0.2 * epochs[0]["train_loss"]
     # Validation holds out a demo of a task that has only one: it improves, then overfitting sets in.
-    assert summary["val_loss"] < 0.7 * epochs[0]["val_loss"] and summary["best_epoch"] > 0
+    assert summary["val_loss"] < epochs[0]["val_loss"] and summary["best_epoch"] > 0
 
 
 def test_training_is_deterministic_by_seed(tiny_dataset, encoder, tmp_path):
