@@ -37,12 +37,12 @@ def upgrade(origin: str | None) -> tuple[str, ...]:
 def test_rebinding_forged_hosts_missing_origins_and_tokens_are_refused(app_server):
     port, token = app_server["port"], app_server["token"]
     here, evil = f"127.0.0.1:{port}", f"evil.example:{port}"
-    for path in (f"/?token={token}", f"/api/state?token={token}", "/static/app.js"):
+    for path in (f"/?token={token}", f"/api/state?token={token}", f"/api/scene?token={token}", "/static/js/main.js"):
         assert request(port, path, here)[0] == 200
         status, body = request(port, path, evil)  # DNS rebinding: the attacker's name, our address
         assert status == 403 and "unknown host" in body
     assert request(port, f"/?token={token}", f"localhost:{port}")[0] == 200
-    for path in ("/", "/api/state", "/?token=wrong", f"/api/state?token={token[:-1]}"):
+    for path in ("/", "/api/state", "/api/scene", "/?token=wrong", f"/api/state?token={token[:-1]}"):
         status, body = request(port, path, here)
         assert status == 403 and "access token" in body
     # The socket: our Origin and token only. A rebound page sends its own name in Host and Origin.

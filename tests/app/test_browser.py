@@ -60,7 +60,7 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         # Polled from here: the page's CSP forbids the eval that wait_for_function would inject.
         role = "document.getElementById('role').textContent"
         wait_for(page, lambda: "control" in page.evaluate(role), timeout=30, what="control")
-        wait_for(page, lambda: page.evaluate("document.getElementById('view').naturalWidth") > 0, what="frames")
+        wait_for(page, lambda: (page.evaluate("window.lilacView") or {}).get("ready"), timeout=30, what="the 3D view")
 
         state = lambda: page.evaluate("window.lilacState")  # noqa: E731
         page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))

@@ -4,8 +4,9 @@ Each page's connection is a ``Client``. Nothing it does can hold the others up o
 when it stops listening:
 
 - every send is bounded: it must finish within ``send_timeout``, and at most ``outbox_limit``
-  replies may wait for a page; the state and the live view are never queued (each send takes the
-  newest), so a slow page skips frames instead of building a backlog;
+  replies may wait for a page; the state (with the scene's poses) and the fallback view's frames
+  are never queued (each send takes the newest), so a slow page skips ticks instead of building a
+  backlog;
 - the server pings each page every ``ping_seconds``; the page must echo the ping's id (proof that
   it reads what it is sent) within ``pong_timeout``;
 - a page that fails either is dropped at once: it leaves the hub, so its role passes on, and its
@@ -30,7 +31,8 @@ from lilac.app.limits import RateLimiter
 from lilac.app.messages import PING_LIMIT
 
 COMMANDS_WAITING = 16  # requests (say, reset, ...) a page may have waiting to be handled
-FRAME_SECONDS = 0.04  # how often a page's sender looks for a new frame when nothing else wakes it
+FRAME_SECONDS = 0.04  # how often a page's sender looks for a new fallback frame when nothing else wakes it
+PING_POLL_SECONDS = 0.1  # how often it looks whether a ping is due (when no tick's state wakes it)
 CLOSE_GRACE = 1.0  # seconds a dropped page has to complete the close before its socket is aborted
 
 
@@ -94,7 +96,8 @@ class Client:
         return False
 
     async def pump(self, hub: Hub, frames) -> None:
-        """Send this page, as they come: queued replies, the newest state, the newest frame, pings."""
+        """Send this page, as they come: queued replies, the newest state, pings, and the newest
+        frame of the fallback view if this page asked for it."""
         last_state, last_frame = -1, 0
         while not self.gone.is_set():
             self.wake.clear()
@@ -110,12 +113,12 @@ class Client:
                 if not await self.send(hub.state_text):
                     return
             seq, frame = frames.latest
-            if seq != last_frame and frame:
+            if seq != last_frame and frame and frames.wants(self):
                 last_frame = seq
                 if not await self.send(frame):
                     return
-            with contextlib.suppress(TimeoutError):
-                async with asyncio.timeout(FRAME_SECONDS):
+            with contextlib.suppress(TimeoutError):  # states and replies wake it; frames and pings are polled
+                async with asyncio.timeout(FRAME_SECONDS if frames.wants(self) else PING_POLL_SECONDS):
                     await self.wake.wait()
 
     async def close(self) -> None:

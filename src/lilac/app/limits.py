@@ -24,6 +24,8 @@ MESSAGE_RATES = {
     "pop": (10.0, 20),
     "reset": (2.0, 6),
     "record": (1.0, 4),
+    "view": (10.0, 30),  # the page sends its camera's yaw at most 4 times a second while it orbits
+    "frames": (2.0, 6),
 }
 
 

@@ -17,6 +17,7 @@ MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON esc
 SEED_LIMIT = 2**32
 PING_LIMIT = 2**31  # ping ids the server draws
 STICK_SIZES = (2, 6)  # a 2-axis stick; 6 axes in teleop (x, y, z, roll, pitch, yaw)
+YAW_LIMIT = 360.0  # degrees either way: the page sends its camera's yaw in [0, 360)
 
 
 class MessageError(ValueError):
@@ -96,11 +97,14 @@ def parse(raw: str | bytes) -> dict:
                 raise MessageError(f"seed must be an integer in [0, {SEED_LIMIT})")
             out["seed"] = seed
         return out
-    if kind == "record":
+    if kind in ("record", "frames"):  # frames: a page without WebGL asks for the server-rendered view
         _fields(message, {"on"})
         if not isinstance(message.get("on"), bool):
-            raise MessageError("record needs on: true or false")
+            raise MessageError(f"{kind} needs on: true or false")
         return {"type": kind, "on": message["on"]}
+    if kind == "view":  # the page's camera moved: where the person looks from
+        _fields(message, {"yaw"})
+        return {"type": kind, "yaw": _number(message.get("yaw"), "yaw", -YAW_LIMIT, YAW_LIMIT)}
     if kind == "pop":
         _fields(message, set())
         return {"type": kind}

@@ -1,8 +1,11 @@
 """The app's server: FastAPI serving the page, and one WebSocket per browser tab.
 
-Threads: the control loop (10 Hz, ``runtime.loop``), the frame streamer (``frames``), and the
-asyncio event loop for the network. Clients never touch the robot directly: their validated
-messages become ``Session`` calls, which the control loop applies on its next tick.
+Threads: the control loop (10 Hz, ``runtime.loop``), the asyncio event loop for the network, and
+the fallback view's frame streamer (``frames``) while a page without WebGL asks for it. Clients
+never touch the robot directly: their validated messages become ``Session`` calls, which the
+control loop applies on its next tick. Pages draw the desk themselves: ``/api/scene`` sends the
+scene once (``scene``), and each tick's state carries every body's pose; with no page connected
+the server does nothing but tick.
 
 Safe to put a robot behind (see docs/app.md for the numbers):
 - only this machine's pages with this run's token get in (``access``);
@@ -16,20 +19,23 @@ Safe to put a robot behind (see docs/app.md for the numbers):
 - requests that take time (an utterance's encoder pass, a reset, record mode) run in threads,
   and the session does their slow parts outside the lock the control tick needs.
 
-Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick), ``reply``,
-``error`` and ``ping``; binary messages are JPEG frames of the live view.
+Server -> page: JSON text messages ``hello``, ``role``, ``state`` (every tick, with ``poses``),
+``reply``, ``error`` and ``ping``; binary messages are JPEG frames of the fallback view, sent only
+to a page that asked for them.
 """
 
 from __future__ import annotations
 
 import asyncio
+import gzip
 import json
+import threading
 import time
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from fastapi import FastAPI, WebSocket
+from fastapi import FastAPI, Request, WebSocket
 from fastapi.responses import FileResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
@@ -39,6 +45,8 @@ from lilac.app.clients import COMMANDS_WAITING, Client, Hub
 from lilac.app.frames import FrameStreamer
 from lilac.app.limits import LoopMonitor
 from lilac.app.messages import MessageError, parse
+from lilac.app.scene import VIEWS, Mirror, gzip_scene, pose_message
+from lilac.language.viewpoint import ROBOT_FRAME, yaw_of_view
 from lilac.robot.base import RobotError
 from lilac.runtime.loop import ControlLoop
 from lilac.runtime.session import Session, SessionError
@@ -51,9 +59,13 @@ REAP_SECONDS = 0.1  # how often pages are checked for unanswered pings
 
 @dataclass(frozen=True)
 class AppConfig:
-    """The app server's view size, its access rules and its limits."""
+    """The app server's frame of directions, its fallback view's size, its access rules and its limits."""
 
+    frame: str = "view"
+    """Frame of directional corrections: "view" (the controlling page's camera: "left" is the screen's
+    left) or "robot" (the robot's own, whatever the camera)."""
     width: int = 640
+    """Width of the server-rendered fallback view (pages without WebGL)."""
     height: int = 480
     hz: float = 10.0
     """Control rate."""
@@ -79,13 +91,21 @@ class AppConfig:
 
 def create_app(session: Session, record_dir: Path, config: AppConfig | None = None) -> FastAPI:
     config = config or AppConfig()
+    if config.frame not in ("view", "robot"):
+        raise ValueError(f"frame must be view or robot, got {config.frame!r}")
     token = config.token or new_token()
     record_dir = Path(record_dir)
     hub = Hub(session.release_input)
     monitor = LoopMonitor()
     loop = ControlLoop(session.tick, config.hz, on_error=lambda exc: session.messages.append(f"tick failed: {exc}"))
     streamer = FrameStreamer(session, config.width, config.height)
+    mirror, mirror_lock = Mirror(session.robot), threading.Lock()  # the state's poses; /api/state too
+    scene: dict[str, asyncio.Future] = {}  # the gzipped scene payload, exported once (at start-up)
     ticked = asyncio.Event()  # set (from the control thread) after every tick
+    # Until a page says where its camera is, directions are read from the default (operator) view.
+    default_yaw = yaw_of_view(VIEWS["operator"].position, VIEWS["operator"].target)
+    view = {"yaw": default_yaw if config.frame == "view" else ROBOT_FRAME}
+    session.set_view_yaw(view["yaw"])
 
     def public(text: str) -> str:
         """Text for a page: the record folder by its name, not its absolute path."""
@@ -93,18 +113,40 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
             text = text.replace(path, record_dir.name)
         return text.replace(str(Path.home()), "~")
 
+    def capture() -> dict:
+        """The state after a tick, with every body's pose (kinematics outside the session lock)."""
+        with mirror_lock:
+            with session.lock:
+                snapshot = session.snapshot()
+                alive = not session.lost
+                if alive:
+                    mirror.capture()
+                    tcp, stamp = session.robot.tcp_pose(), time.monotonic()
+                    snapshot["gripper_closed"] = session.robot.gripper_closed
+            if alive:
+                snapshot["poses"] = pose_message(mirror.poses(), tcp, stamp)
+        snapshot["view_yaw"] = round(view["yaw"], 1)
+        snapshot["messages"] = [public(m) for m in snapshot["messages"]]
+        return snapshot
+
     async def refresh_state() -> None:
-        """After every tick: one snapshot for all clients, and wake their senders."""
+        """After every tick: one snapshot for all clients, and wake their senders (none: no work)."""
         while True:
             await ticked.wait()
             ticked.clear()
+            if not hub.clients:
+                continue
             try:
-                snapshot = await run_in_threadpool(session.snapshot)
+                snapshot = await run_in_threadpool(capture)
             except Exception as exc:  # keep serving; the page shows the last good state
                 session.messages.append(f"state failed: {exc}")
                 continue
-            snapshot["messages"] = [public(m) for m in snapshot["messages"]]
             hub.publish(json.dumps({"type": "state", **snapshot, "loop": loop.stats(), "seq": hub.seq + 1}))
+
+    def scene_payload() -> asyncio.Future:
+        if "gzip" not in scene:
+            scene["gzip"] = asyncio.ensure_future(run_in_threadpool(gzip_scene, session.robot.model))
+        return scene["gzip"]
 
     async def reap() -> None:
         while True:
@@ -116,7 +158,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
         events = app.state.event_loop = asyncio.get_running_loop()
         loop.after_tick = lambda: events.call_soon_threadsafe(ticked.set)
         loop.start()
-        streamer.start()
+        scene_payload()  # in the background: the first page finds it ready
         tasks = [asyncio.create_task(job) for job in (refresh_state(), reap(), monitor.run())]
         try:
             yield
@@ -139,8 +181,16 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
 
     @app.get("/api/state")
     async def state() -> Response:
-        text = hub.state_text or json.dumps({"type": "state", **await run_in_threadpool(session.snapshot)})
+        text = hub.state_text if hub.clients else json.dumps({"type": "state", **await run_in_threadpool(capture)})
         return Response(text, media_type="application/json")
+
+    @app.get("/api/scene")
+    async def scene_file(request: Request) -> Response:
+        """The scene to draw (``scene``'s payload), gzipped unless the client cannot take it."""
+        payload = await asyncio.shield(scene_payload())
+        if "gzip" not in request.headers.get("accept-encoding", ""):
+            return Response(gzip.decompress(payload), media_type="application/octet-stream")
+        return Response(payload, media_type="application/octet-stream", headers={"content-encoding": "gzip"})
 
     def handle(message: dict) -> dict | None:
         """A page's request other than the stick (in a worker thread)."""
@@ -152,6 +202,10 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
             return {"type": "reply", **session.say(message["text"])}
         if kind == "pop":
             return {"type": "reply", "act": "pop", **session.pop()}
+        if kind == "view":
+            session.set_view_yaw(message["yaw"])
+            view["yaw"] = message["yaw"] % 360.0
+            return None
         if kind == "reset":
             session.reset(message["task"], message["seed"], message["condition"])
             return {"type": "reply", "act": "reset", "task": session.task, "seed": session.seed}
@@ -182,6 +236,10 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
                 return
             if kind == "pong":
                 client.answered(message["id"])
+            elif kind == "frames":
+                streamer.want(client, message["on"])
+            elif kind == "view" and (client is not hub.controller or config.frame == "robot"):
+                continue  # only the controller's camera says where "left" is; a watcher may look anywhere
             elif client is not hub.controller:
                 client.post(watching)
             elif kind == "input":
@@ -196,8 +254,9 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
         """This page's requests, one at a time, in order."""
         while True:
             message = await client.commands.get()
-            if client is not hub.controller:
-                client.post(watching)
+            if client is not hub.controller:  # it lost control while this waited
+                if message["type"] != "view":
+                    client.post(watching)
                 continue
             try:
                 reply = await run_in_threadpool(handle, message)
@@ -214,7 +273,17 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
             return
         client = Client(ws, config, hub.leave)
         role = hub.join(client)
-        client.post({"type": "hello", "role": role, "tasks": list(TASKS), "conditions": list(session.policies)})
+        client.post(
+            {
+                "type": "hello",
+                "role": role,
+                "tasks": list(TASKS),
+                "conditions": list(session.policies),
+                "frame": config.frame,
+                "default_yaw": round(default_yaw, 1),
+                "hz": config.hz,
+            }
+        )
         jobs = [asyncio.create_task(job) for job in (read(client), client.pump(hub, streamer), work(client))]
         for job in jobs:
             job.add_done_callback(lambda done: _ended(done, client, session))
@@ -225,6 +294,7 @@ def create_app(session: Session, record_dir: Path, config: AppConfig | None = No
                 job.cancel()
             await asyncio.gather(*jobs, return_exceptions=True)
             hub.leave(client)
+            streamer.want(client, False)
             await client.close()
 
     return app

@@ -21,6 +21,7 @@ class ServeArgs:
     record_dir: Path = Path("out/recorded")
     """Dataset that record mode appends to (created if missing)."""
     width: int = 640
+    """Size of the server-rendered fallback view, for a browser without WebGL (pages draw the desk themselves)."""
     height: int = 480
     token: str | None = None
     """Access token of the printed URL (default: a new random one each run)."""
@@ -33,7 +34,8 @@ class ServeArgs:
     realtime: bool = True
     """Enforce real-time scheduling on the Franka (PREEMPT_RT kernel); --no-realtime for franky-sim."""
     frame: Literal["view", "robot"] = "view"
-    """Frame of directional corrections: the live view's ("left" is the screen's left) or the robot's own."""
+    """Frame of directional corrections: the controlling page's camera ("left" is the screen's left,
+    wherever the person turns the view; the default view stands behind the robot) or the robot's own."""
     teleop: bool = True
     """Offer the teleop condition: direct hand control for recording demonstrations and corrections."""
     kinesthetic: bool = False
@@ -91,12 +93,7 @@ def serve(args: ServeArgs) -> int:
             if args.kinesthetic:
                 policies["kinesthetic"] = KinestheticPolicy(labeler, robot.control_hz)
         session = Session(policies, robot)
-        if args.frame == "view":
-            from lilac.language.viewpoint import yaw_of_view
-            from lilac.world.scene import CAMERAS
-
-            session.set_view_yaw(yaw_of_view(*CAMERAS["overview"][:2]))  # the live view's camera
-        config = AppConfig(width=args.width, height=args.height, host=args.host, token=args.token)
+        config = AppConfig(frame=args.frame, width=args.width, height=args.height, host=args.host, token=args.token)
         app = create_app(session, args.record_dir, config)
         url = public_url(args.host, sock.getsockname()[1], app.state.token)
         print(f"lilac app: {url}  (conditions: {', '.join(policies)}; Ctrl-C stops)", flush=True)

@@ -22,7 +22,7 @@ class DeskRenderer:
     """Offscreen frames of ``sim``: a ``DeskSim``, or anything with a MuJoCo ``model`` (a robot
     backend) when ``frame`` is always given the ``MjData`` to draw."""
 
-    def __init__(self, sim: DeskSim, width: int = 320, height: int = 240, camera: str = "overview"):
+    def __init__(self, sim: DeskSim, width: int = 320, height: int = 240, camera: str | mujoco.MjvCamera = "overview"):
         self.sim, self.camera = sim, camera
         try:
             self._renderer = mujoco.Renderer(sim.model, height=height, width=width)

@@ -1,0 +1,130 @@
+// The stick: gamepad, keyboard or the on-screen stick, sent every 50 ms while this page controls.
+// The robot runs on the server at 10 Hz; this page only sends the latest input, so typing, a
+// slow frame or a lost message never blocks it (the server's watchdog holds the robot if input
+// stops arriving). In teleop the stick has six axes: (x, y, z, roll, pitch, yaw) of the hand.
+
+import { link, on, send } from "./connection.js";
+import { reset } from "./panel.js";
+
+const $ = (id) => document.getElementById(id);
+const SEND_MS = 50;
+const DEADBAND = 0.12;
+const STEER_KEYS = new Set(["ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight", "w", "a", "s", "d"]);
+const TELEOP_KEYS = new Set(["r", "f", "j", "l", "i", "k", "q", "e"]);
+
+const keys = new Set();
+const touch = { active: false, z: [0, 0] };
+let seq = 0;
+let gamepadButtons = [];
+let stickAxes = 2; // 6 in the teleop condition
+
+function keyboardZ() {
+  const has = (...names) => names.some((n) => keys.has(n));
+  const axis = (plus, minus) => (has(...plus) ? 1 : 0) - (has(...minus) ? 1 : 0);
+  if (stickAxes === 6) {
+    // teleop: W/S forward/back (+x away from the robot), A/D left/right (+y is the robot's left),
+    // R/F up/down, J/L roll, I/K pitch, Q/E yaw
+    return [axis(["ArrowUp", "w"], ["ArrowDown", "s"]), axis(["ArrowLeft", "a"], ["ArrowRight", "d"]),
+      axis(["r"], ["f"]), axis(["l"], ["j"]), axis(["i"], ["k"]), axis(["q"], ["e"])];
+  }
+  return [axis(["ArrowRight", "d"], ["ArrowLeft", "a"]), axis(["ArrowUp", "w"], ["ArrowDown", "s"])];
+}
+
+function gamepadZ() {
+  const pad = navigator.getGamepads ? [...navigator.getGamepads()].find((p) => p) : null;
+  if (!pad) return null;
+  const pressed = pad.buttons.map((b) => b.pressed);
+  const edge = (i) => pressed[i] && !gamepadButtons[i];
+  if (edge(0)) send({ type: "gripper", command: "toggle" });
+  if (edge(1)) send({ type: "pop" });
+  if (edge(9)) reset();
+  gamepadButtons = pressed;
+  const axis = (i) => (Math.abs(pad.axes[i] || 0) > DEADBAND ? pad.axes[i] : 0);
+  const value = (i) => (pad.buttons[i] ? pad.buttons[i].value : 0);
+  const z = stickAxes === 6
+    // teleop: left stick x/y of the hand, right stick z (vertical) and yaw (horizontal),
+    // triggers roll, bumpers pitch
+    ? [-axis(1), -axis(0), -axis(3), value(7) - value(6), value(5) - value(4), -axis(2)]
+    : [pad.axes[0] || 0, -(pad.axes[1] || 0)];
+  return Math.hypot(...z) > DEADBAND ? z : null;
+}
+
+function currentZ() {
+  const pad = gamepadZ();
+  if (pad) return pad;
+  const key = keyboardZ();
+  if (key.some((v) => v)) return key;
+  const z = new Array(stickAxes).fill(0);
+  if (touch.active) [z[0], z[1]] = stickAxes === 6 ? [touch.z[1], -touch.z[0]] : touch.z;
+  return z;
+}
+
+function sendInput() {
+  if (link.role !== "controller") return;
+  let z = currentZ();
+  const norm = Math.hypot(...z);
+  if (norm > 1) z = z.map((v) => v / norm);
+  seq += 1;
+  send({ type: "input", z, seq });
+}
+
+function typing() {
+  const active = document.activeElement;
+  return active === $("utterance") || (active?.tagName === "INPUT" && active.type === "number");
+}
+
+function setupKeys() {
+  document.addEventListener("keydown", (event) => {
+    if (event.key === "Escape") {
+      send({ type: "pop" });
+      event.preventDefault();
+      return;
+    }
+    if (typing()) return;
+    const key = event.key.length === 1 ? event.key.toLowerCase() : event.key;
+    if (STEER_KEYS.has(key) || (stickAxes === 6 && TELEOP_KEYS.has(key))) {
+      keys.add(key);
+      event.preventDefault();
+    } else if (key === " ") {
+      if (!event.repeat) send({ type: "gripper", command: "toggle" });
+      event.preventDefault();
+    }
+  });
+  document.addEventListener("keyup", (event) => keys.delete(event.key.length === 1 ? event.key.toLowerCase() : event.key));
+  window.addEventListener("blur", () => keys.clear());
+}
+
+function setupStick() {
+  const canvas = $("stick");
+  const context = canvas.getContext("2d");
+  const radius = canvas.width / 2;
+  const draw = () => {
+    context.clearRect(0, 0, canvas.width, canvas.height);
+    context.beginPath();
+    context.arc(radius + touch.z[0] * radius * 0.8, radius - touch.z[1] * radius * 0.8, 16, 0, 2 * Math.PI);
+    context.fillStyle = touch.active ? "#5c4d9a" : "#9990c0";
+    context.fill();
+  };
+  const move = (event) => {
+    if (!touch.active) return;
+    const box = canvas.getBoundingClientRect();
+    const scale = canvas.width / box.width;
+    const z = [((event.clientX - box.left) * scale - radius) / (radius * 0.8), -((event.clientY - box.top) * scale - radius) / (radius * 0.8)];
+    const norm = Math.hypot(...z);
+    touch.z = norm > 1 ? z.map((v) => v / norm) : z;
+    draw();
+  };
+  canvas.addEventListener("pointerdown", (event) => { touch.active = true; canvas.setPointerCapture(event.pointerId); move(event); });
+  canvas.addEventListener("pointermove", move);
+  const release = () => { touch.active = false; touch.z = [0, 0]; draw(); };
+  canvas.addEventListener("pointerup", release);
+  canvas.addEventListener("pointercancel", release);
+  draw();
+}
+
+export function setupInput() {
+  on("state", (state) => { stickAxes = state.stick_axes || 2; });
+  setupKeys();
+  setupStick();
+  setInterval(sendInput, SEND_MS);
+}

@@ -1,0 +1,134 @@
+// The panel beside the view: what the robot is doing (pills, stack, reply, the numbers of the
+// control space, gripper and subtasks over the view, messages) and the buttons that ask for
+// something (say, pop, undo, gripper, reset, record).
+
+import { link, on, send } from "./connection.js";
+
+const $ = (id) => document.getElementById(id);
+const AXIS_NAMES = ["x", "y", "z", "roll", "pitch", "yaw"];
+const STICK_NAMES = { 2: ["left/right", "up/down"], 6: ["forward/back", "left/right", "up/down", "roll", "pitch", "yaw"] };
+const shown = { task: null, condition: null }; // what the server last said, so a choice in progress is kept
+
+export function escape(text) {
+  return String(text).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[c]);
+}
+
+// Writes that change nothing are skipped: the state comes ten times a second, and every DOM
+// change costs a layout and a repaint the 3D view then waits for.
+function setHTML(id, html) {
+  const element = $(id);
+  if (element.dataset.html !== html) element.innerHTML = element.dataset.html = html;
+}
+
+function setText(id, text, className) {
+  const element = $(id);
+  if (element.textContent !== text) element.textContent = text;
+  if (className !== undefined && element.className !== className) element.className = className;
+}
+
+export function setPill(id, text, ok) {
+  setText(id, text, "pill " + (ok === undefined ? "" : ok ? "ok" : "bad"));
+}
+
+export function showError(text) {
+  setText("reply", text, "refused");
+}
+
+function setRole(role) {
+  setPill("role", role === "controller" ? "you control the robot" : "watching", role === "controller");
+}
+
+function fill(select, values) {
+  select.replaceChildren(...values.map((v) => new Option(v, v)));
+}
+
+function hello(message) {
+  setRole(message.role);
+  fill($("task"), message.tasks);
+  fill($("condition"), message.conditions);
+  $("frame").textContent = message.frame === "robot" ? "directions: the robot's frame" : "directions: as you see them";
+}
+
+function showState(state) {
+  window.lilacState = state; // for people poking at the page, and for the browser tests
+  const held = state.lost ? `robot lost: ${state.lost}` : state.fault ? `fault: ${state.fault} (let go of the stick)`
+    : !state.ready ? "homing" : state.watchdog ? "holding (no input)" : state.stopped ? "stopped" : "";
+  setPill("watchdog", held || "live", !held);
+  setText("rate", state.loop && state.loop.period_ms_median ? `tick ${Math.round(state.loop.period_ms_median)} ms` : "");
+  for (const name of ["task", "condition"]) {
+    if (state[name] !== shown[name]) $(name).value = shown[name] = state[name]; // only when the server's changes
+  }
+  const items = [];
+  if (state.instruction) items.push(`<li><b>instruction:</b> ${escape(state.instruction)}</li>`);
+  state.stack.forEach((text, i) => items.push(`<li>${escape(text)} <span class="muted">(as "${escape(state.understood[i])}")</span></li>`));
+  setHTML("stack", items.join("") || '<li class="muted">nothing yet: type an instruction</li>');
+  const names = STICK_NAMES[state.axes.length] || [];
+  if (!$("numbers").open) setHTML("axes", ""); // the table only while someone reads it
+  else setHTML("axes", "<tbody>" + (state.axes
+    .map((axis, i) => `<tr><td class="axis-${i}">${names[i] || i}</td>${describeAxis(axis)}</tr>`)
+    .join("") || '<tr><td class="muted">no control space (imitation acts alone, or no instruction)</td></tr>') + "</tbody>");
+  setHTML("subtasks", Object.entries(state.subtasks)
+    .map(([name, done]) => `<span class="${done ? "done" : ""}">${done ? "&#10003; " : ""}${escape(name)}</span>`).join(""));
+  setText("gripper-state", state.gripper_opening === null ? ""
+    : `gripper ${state.gripper_closed ? "closed" : "open"} · ${(state.gripper_opening * 100).toFixed(1)} cm`,
+  "chip" + (state.gripper_closed ? " closed" : ""));
+  const ee = (state.ee || []).map((v) => v.toFixed(2)).join(", ");
+  setText("status", `${state.robot} · t ${Math.floor(state.time)} s · hand (${ee})` +
+    (Object.keys(state.safety).length ? ` · safety: ${Object.keys(state.safety).join(", ")}` : ""));
+  $("record").checked = state.recording;
+  setHTML("log", state.messages.map((m) => `<li>${escape(m)}</li>`).join(""));
+}
+
+function describeAxis(axis) {
+  const parts = axis.map((v, i) => [AXIS_NAMES[i], v]).filter(([, v]) => Math.abs(v) > 0.01);
+  return `<td>${parts.map(([n, v]) => `${n} ${v > 0 ? "+" : ""}${v.toFixed(2)}`).join("  ")}</td>`;
+}
+
+function showReply(reply) {
+  const box = $("reply");
+  if (reply.act === "record") {
+    $("record-status").textContent = reply.recording ? `recording into ${reply.dataset}`
+      : reply.episode === null ? "nothing recorded" : `saved episode ${reply.episode} to ${reply.dataset}`;
+    return;
+  }
+  if (reply.accepted === false) {
+    box.className = "refused";
+    const hints = reply.suggestions && reply.suggestions.length ? ` Try: ${reply.suggestions.map((s) => `"${s}"`).join(", ")}` : "";
+    box.textContent = `Not understood: ${reply.reason}.${hints}`;
+  } else if (reply.act === "instruction" || reply.act === "correction") {
+    box.className = "accepted";
+    box.textContent = `${reply.act}: "${reply.text}" understood as "${reply.exemplar}"`;
+  } else if (reply.act) {
+    box.className = "accepted";
+    box.textContent = reply.act === "pop" ? (reply.popped ? `popped "${reply.popped}"` : "nothing to pop") : reply.act;
+  }
+}
+
+export function reset() {
+  const seed = Number($("seed").value);
+  if (!Number.isInteger(seed) || seed < 0 || seed >= 2 ** 32) return showError("The seed must be a whole number from 0 to 4294967295.");
+  send({ type: "reset", task: $("task").value, condition: $("condition").value, seed });
+}
+
+export function setupPanel() {
+  on("open", () => setPill("connection", "connected", true));
+  on("close", (event) => setPill("connection", `disconnected${event.reason ? ": " + event.reason : ""}`, false));
+  on("hello", hello);
+  on("role", (message) => setRole(message.role));
+  on("state", showState);
+  on("reply", showReply);
+  on("error", (message) => showError(message.message));
+  $("say-form").addEventListener("submit", (event) => {
+    event.preventDefault();
+    const text = $("utterance").value;
+    if (!text.trim()) return showError("Say something first.");
+    if (send({ type: "say", text })) $("utterance").value = "";
+    else showError("Not connected: the words were not sent.");
+  });
+  $("pop").addEventListener("click", () => send({ type: "pop" }));
+  $("gripper").addEventListener("click", () => send({ type: "gripper", command: "toggle" }));
+  $("reset").addEventListener("click", reset);
+  $("record").addEventListener("change", (event) => send({ type: "record", on: event.target.checked }));
+  document.querySelectorAll("[data-say]").forEach((b) => b.addEventListener("click", () => send({ type: "say", text: b.dataset.say })));
+  setRole(link.role);
+}

@@ -1,0 +1,132 @@
+// The control space at the hand: per stick axis, where a full push held for one second takes the
+// hand (the state's `axes`: 6 numbers per axis, metres and radians in the robot's base frame).
+// The translation is a straight arrow of that length from the tool point; the rotation a curved
+// arrow about its axis through the tool point, sweeping that angle (right-handed). Both in the
+// axis's colour; drawn over the scene, so the fingers never hide them; brighter while pushed.
+//
+// The meshes are made once per axis and only moved, scaled and re-bent when the space changes
+// (every tick while the hand moves): new materials would mean new shader programs each time.
+
+import * as THREE from "../../vendor/three/three.module.js";
+
+export const AXIS_COLOURS = ["#f24033", "#3380f2", "#2e9e44", "#f29b30", "#9b59d0", "#1fb5ad"];
+const SHAFT = 0.005; // m, radius
+const HEAD = [0.012, 0.03]; // m, radius and length of a head
+const ARC_RADIUS = [0.055, 0.072, 0.089, 0.055, 0.072, 0.089]; // m, per axis, so arcs do not overlap
+const ARC_TUBE = 0.0045;
+const ARC_STEP = Math.PI / 90; // arcs are bent in 2-degree steps (each step's geometry is kept)
+const SHORTEST = 0.002; // m: a smaller motion is no arrow
+const SMALLEST_TURN = 0.03; // rad (under 2 degrees): no curved arrow
+const MOST_TURN = 1.9 * Math.PI;
+const Y = new THREE.Vector3(0, 1, 0);
+const Z = new THREE.Vector3(0, 0, 1);
+const SHAFT_GEOMETRY = new THREE.CylinderGeometry(SHAFT, SHAFT, 1, 10).translate(0, 0.5, 0); // from 0 to +y
+const HEAD_GEOMETRY = new THREE.ConeGeometry(HEAD[0], HEAD[1], 16).translate(0, -HEAD[1] / 2, 0); // tip at 0
+const arcs = new Map(); // "radius steps" -> TorusGeometry
+
+function arcGeometry(radius, steps) {
+  const key = `${radius} ${steps}`;
+  if (!arcs.has(key)) {
+    const angle = steps * ARC_STEP;
+    arcs.set(key, new THREE.TorusGeometry(radius, ARC_TUBE, 6, Math.max(6, Math.ceil(24 * angle / Math.PI)), angle));
+  }
+  return arcs.get(key);
+}
+
+function part(geometry, material) {
+  const mesh = new THREE.Mesh(geometry, material);
+  mesh.renderOrder = 10;
+  mesh.frustumCulled = false;
+  return mesh;
+}
+
+// One axis's two arrows, made once.
+class AxisArrows {
+  constructor(index, parent) {
+    this.index = index;
+    this.material = new THREE.MeshBasicMaterial({
+      color: AXIS_COLOURS[index % AXIS_COLOURS.length], transparent: true, opacity: 0.75, depthTest: false, depthWrite: false,
+    });
+    this.straight = new THREE.Group();
+    this.shaft = part(SHAFT_GEOMETRY, this.material);
+    this.tip = part(HEAD_GEOMETRY, this.material);
+    this.straight.add(this.shaft, this.tip);
+    this.curved = new THREE.Group();
+    this.ring = part(arcGeometry(ARC_RADIUS[index % ARC_RADIUS.length], 1), this.material);
+    this.ringTip = part(HEAD_GEOMETRY, this.material);
+    this.curved.add(this.ring, this.ringTip);
+    parent.add(this.straight, this.curved);
+  }
+
+  // axis: (x, y, z, roll, pitch, yaw) of one second of a full push; null hides it
+  show(axis) {
+    const move = axis ? new THREE.Vector3(axis[0], axis[1], axis[2]) : new THREE.Vector3();
+    const turn = axis ? new THREE.Vector3(axis[3], axis[4], axis[5]) : new THREE.Vector3();
+    const described = { axis: this.index, straight: null, curved: null };
+    const length = move.length();
+    this.straight.visible = length >= SHORTEST;
+    if (this.straight.visible) {
+      const head = Math.min(HEAD[1], length);
+      this.straight.quaternion.setFromUnitVectors(Y, move.clone().normalize());
+      this.shaft.scale.set(1, Math.max(length - head, 1e-4), 1);
+      this.tip.position.y = length;
+      this.tip.scale.setScalar(head / HEAD[1]);
+      described.straight = { direction: move.clone().normalize().toArray(), length };
+    }
+    const angle = turn.length();
+    this.curved.visible = angle >= SMALLEST_TURN;
+    if (this.curved.visible) {
+      const steps = Math.max(1, Math.round(Math.min(angle, MOST_TURN) / ARC_STEP));
+      const shown = steps * ARC_STEP;
+      const radius = ARC_RADIUS[this.index % ARC_RADIUS.length];
+      this.ring.geometry = arcGeometry(radius, steps);
+      this.ringTip.position.set(radius * Math.cos(shown), radius * Math.sin(shown), 0);
+      this.ringTip.quaternion.setFromUnitVectors(Y, new THREE.Vector3(-Math.sin(shown), Math.cos(shown), 0)); // along the turn
+      this.curved.quaternion.setFromUnitVectors(Z, turn.clone().normalize());
+      described.curved = { axis: turn.clone().normalize().toArray(), angle, shown };
+    }
+    return described;
+  }
+}
+
+export class ControlArrows {
+  constructor(scene) {
+    this.group = new THREE.Group();
+    scene.add(this.group);
+    this.axes = [];
+    this.key = "";
+    this.described = []; // what is drawn, for tests and for people poking at the page
+  }
+
+  // A new control space (a correction, a new instruction, the hand somewhere else): true if it changed.
+  show(axes) {
+    const key = JSON.stringify(axes || []);
+    if (key === this.key) return false;
+    this.key = key;
+    axes = axes || [];
+    while (this.axes.length < axes.length) this.axes.push(new AxisArrows(this.axes.length, this.group));
+    this.axes.forEach((arrows, i) => arrows.show(axes[i] || null));
+    this.described = axes.map((_, i) => this.axes[i].show(axes[i]));
+    return true;
+  }
+
+  // What is drawn, where it is: per axis, the straight arrow's tip and the curved arrow's centre
+  // in the world (from the meshes themselves, after `place`), with `described`.
+  report() {
+    const at = (object) => object.getWorldPosition(new THREE.Vector3()).toArray();
+    this.group.updateMatrixWorld(true);
+    return this.described.map((described, i) => ({
+      ...described,
+      tip: this.axes[i].straight.visible ? at(this.axes[i].tip) : null,
+      centre: this.axes[i].curved.visible ? at(this.axes[i].curved) : null,
+    }));
+  }
+
+  // Follow the hand; brighten the axes the stick is pushing.
+  place(tcp, z) {
+    this.group.position.set(tcp[0], tcp[1], tcp[2]);
+    this.axes.forEach((arrows, i) => {
+      arrows.material.opacity = 0.6 + 0.4 * Math.min(1, Math.abs((z && z[i]) || 0));
+    });
+  }
+}
