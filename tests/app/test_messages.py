@@ -7,6 +7,8 @@ def test_valid_messages_are_normalised():
     assert parse('{"type": "input", "z": [0.5, -1]}') == {"type": "input", "z": [0.5, -1.0], "seq": 0}
     assert parse('{"type": "reset", "task": "open-drawer"}')["seed"] is None
     assert parse('{"type": "record", "on": true}')["on"] is True
+    assert parse('{"type": "frames", "on": false}') == {"type": "frames", "on": False}
+    assert parse('{"type": "view", "yaw": 14.6}') == {"type": "view", "yaw": 14.6}
     assert parse('{"type": "say", "text": "' + "x" * 10_000 + '"}')["text"] == "x" * 10_000
     assert len(parse('{"type": "say", "text": "' + "\\u00e9" * 10_000 + '"}')["text"]) == 10_000
 
@@ -17,6 +19,9 @@ def test_valid_messages_are_normalised():
         ('{"type": "input", "z": [NaN, 0]}', "finite"),
         ('{"type": "input", "z": [1.5, 0]}', "in \\[-1"),
         ('{"type": "reset", "seed": 4294967296}', "seed"),
+        ('{"type": "view", "yaw": NaN}', "finite"),
+        ('{"type": "view", "yaw": 1e9}', "yaw"),
+        ('{"type": "frames", "on": "yes"}', "frames needs on"),
         ('{"type": "pop", "please": 1}', "unexpected field"),
         ("x" * (MAX_BYTES + 1), "over"),
         (b"{}", "binary"),
