@@ -1,5 +1,9 @@
-"""The app end to end in a real headless Chromium (Debian's), driven by Playwright."""
+"""The app end to end in a real headless Chromium (Debian's), driven by Playwright.
 
+WebGL runs on SwiftShader (Chromium's CPU Vulkan), asked for explicitly: the automatic fallback
+to it is deprecated, and ``--enable-unsafe-swiftshader`` keeps it on for pages on loopback."""
+
+import io
 import os
 import re
 import shutil
@@ -12,7 +16,8 @@ import pytest
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 FLAGS = [
     "--no-sandbox",
-    "--disable-gpu",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
@@ -38,6 +43,15 @@ def wait_for(page, predicate, timeout: float = 10.0, what: str = "condition"):
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def controlling(page) -> bool:
+    """Connected, in control, and the state flowing (a page whose build held its script up past a
+    ping was dropped and reconnects: words typed meanwhile are refused as not sent)."""
+    text = page.evaluate(
+        "[document.getElementById('connection').textContent, document.getElementById('role').textContent]"
+    )
+    return text[0] == "connected" and "control" in text[1] and bool(page.evaluate("window.lilacState"))
+
+
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
 def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
     from playwright.sync_api import sync_playwright
@@ -58,9 +72,8 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         page.route_web_socket(re.compile(r"/ws(\?|$)"), route)
         page.goto(app_server["url"])
         # Polled from here: the page's CSP forbids the eval that wait_for_function would inject.
-        role = "document.getElementById('role').textContent"
-        wait_for(page, lambda: "control" in page.evaluate(role), timeout=30, what="control")
-        wait_for(page, lambda: (page.evaluate("window.lilacView") or {}).get("ready"), timeout=30, what="the 3D view")
+        wait_for(page, lambda: (page.evaluate("window.lilacView") or {}).get("frames"), timeout=30, what="the 3D view")
+        wait_for(page, lambda: controlling(page), timeout=30, what="control")
 
         state = lambda: page.evaluate("window.lilacState")  # noqa: E731
         page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))
@@ -108,3 +121,136 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         page.screenshot(path=str(ARTIFACTS / "app.png"), full_page=True)
         browser.close()
     assert (ARTIFACTS / "app.png").stat().st_size > 10_000
+
+
+def canvas_shot(page) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(page.locator("#scene-canvas").screenshot())).convert("RGB")).astype(int)
+
+
+def fits_the_screen(page) -> None:
+    """No scrolling; the view takes most of the screen; the text box, reset and stick are on it."""
+    width, height = page.viewport_size["width"], page.viewport_size["height"]
+    scroll = page.evaluate("[document.documentElement.scrollWidth, document.documentElement.scrollHeight]")
+    assert scroll[0] <= width and scroll[1] <= height, f"the page scrolls at {width}x{height}: {scroll}"
+    view = page.locator("#scene-canvas").bounding_box()
+    assert view["width"] >= 0.6 * width and view["height"] >= 0.8 * height, view
+    for control in ("#utterance", "#reset", "#stick", "#pop"):
+        box = page.locator(control).bounding_box()
+        assert box and box["y"] + box["height"] <= height and box["x"] + box["width"] <= width, control
+
+
+def arrows_follow(view: dict, state: dict, tolerance: float = 0.004) -> bool:
+    """Each axis's straight arrow ends where a full push held for one second takes the hand."""
+    if not state["axes"] or len(view.get("arrows") or []) != len(state["axes"]):
+        return False
+    hand = np.array(view["hand"])
+    for arrow, axis in zip(view["arrows"], state["axes"], strict=True):
+        move = np.array(axis[:3])
+        if np.linalg.norm(move) < 0.002:
+            continue
+        if arrow["tip"] is None or np.linalg.norm(np.array(arrow["tip"]) - (hand + move)) > tolerance:
+            return False
+        turn = np.linalg.norm(axis[3:])
+        if turn >= 0.03 and (arrow["curved"] is None or abs(arrow["curved"]["angle"] - turn) > 1e-3):
+            return False
+    return True
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
+def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_server):
+    from playwright.sync_api import sync_playwright
+
+    from lilac.app.scene import VIEWS
+    from lilac.language.viewpoint import yaw_of_view
+
+    session = app_server["app"].state.session
+    session.reset("open-drawer", 3, "lilac")
+    yaw_of = {name: yaw_of_view(v.position, v.target) for name, v in VIEWS.items()}
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS, headless=True)
+        page = browser.new_page(viewport={"width": 1366, "height": 768})
+        errors = []  # a script error anywhere on the page fails the test
+        page.on("pageerror", lambda error: errors.append(str(error)))
+        page.on("console", lambda message: errors.append(message.text) if message.type == "error" else None)
+        page.goto(app_server["url"])
+        view = lambda: page.evaluate("window.lilacView") or {}  # noqa: E731
+        state = lambda: page.evaluate("window.lilacState")  # noqa: E731
+        wait_for(page, lambda: view().get("frames", 0) > 0 and view().get("poseTime"), 30, "the first 3D frame")
+        wait_for(page, lambda: controlling(page), 30, "control")
+        assert "SwiftShader" in view()["renderer"] and not view().get("fallback")
+        fits_the_screen(page)
+
+        # The default view is the operator's, and the server reads "left" from it.
+        assert view()["preset"] == "operator"
+        assert np.allclose(view()["camera"]["position"], VIEWS["operator"].position, atol=1e-3)
+        wait_for(page, lambda: abs(state()["view_yaw"] - yaw_of["operator"]) < 1.0, what="the operator's yaw")
+        still = canvas_shot(page)
+        assert still.std() > 15 and len(np.unique(still.reshape(-1, 3), axis=0)) > 200, "the canvas is empty"
+        assert "gripper open" in page.text_content("#gripper-state")
+        assert page.locator("#subtasks span").count() == len(state()["subtasks"]) > 0
+
+        # An instruction: arrows at the hand, as long as a second of a full push.
+        page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))
+        page.press("#utterance", "Enter")
+        wait_for(page, lambda: arrows_follow(view(), state()), 10, f"arrows for the instruction ({errors})")
+        hand = np.array(view()["hand"])
+        assert np.linalg.norm(hand - np.array(state()["ee"])) < 0.01
+        axes = np.array(state()["axes"])
+
+        # The hand moves: the picture and the inset follow it.
+        before = canvas_shot(page)
+        page.click("#scene-canvas")  # focus leaves the text box: keys steer
+        key = "ArrowRight" if np.linalg.norm(axes[0, :3]) >= np.linalg.norm(axes[1, :3]) else "ArrowUp"
+        page.keyboard.down(key)
+        page.wait_for_timeout(1200)
+        page.keyboard.up(key)
+        wait_for(page, lambda: np.linalg.norm(np.array(view()["hand"]) - np.array(state()["ee"])) < 0.003, 5, "rest")
+        moved = np.array(view()["hand"])
+        assert np.linalg.norm(moved - hand) > 0.01, f"the drawn hand moved {np.linalg.norm(moved - hand):.4f} m"
+        assert np.allclose(view()["inset"]["target"], moved, atol=1e-4)
+        after = canvas_shot(page)
+        assert (np.abs(after - before).max(axis=2) > 40).sum() > 300, "the picture did not change as the hand moved"
+        rect = view()["inset"]["rect"]
+        inset = (slice(after.shape[0] - rect["y"] - rect["height"], after.shape[0] - rect["y"]), slice(rect["x"], None))
+        assert (np.abs(after[inset] - before[inset]).max(axis=2) > 40).sum() > 300, "the inset did not follow"
+
+        # A correction: the arrows follow the new control space.
+        page.fill("#utterance", exemplar(session, "directional"))
+        page.press("#utterance", "Enter")
+        wait_for(page, lambda: len(state()["stack"]) == 1, what="the correction")
+        wait_for(page, lambda: arrows_follow(view(), state()), 10, "arrows for the corrected space")
+        assert np.abs(np.array(state()["axes"]) - axes).max() > 0.1 * np.abs(axes).max()
+
+        # Presets: the camera moves there, and the server reads directions from where it looks.
+        for name in ("top", "side", "across"):
+            page.click(f"#view-{name}")
+            wait_for(page, lambda: view()["preset"] == name, what=f"the {name} preset")  # noqa: B023
+            assert np.allclose(view()["camera"]["position"], VIEWS[name].position, atol=1e-3)
+            wait_for(page, lambda: abs(state()["view_yaw"] - yaw_of[name]) < 1.0, what=f"{name}'s yaw")  # noqa: B023
+            assert "active" in page.get_attribute(f"#view-{name}", "class")
+        page.click("#view-hand")
+        wait_for(page, lambda: view()["preset"] == "hand", what="the hand preset")
+        assert np.allclose(view()["camera"]["target"], view()["hand"], atol=1e-3)
+
+        # Orbit with the mouse: a custom view, whose yaw the server follows.
+        page.click("#view-operator")
+        box = page.locator("#scene-canvas").bounding_box()
+        x, y = box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.5
+        page.mouse.move(x, y)
+        page.mouse.down()
+        page.mouse.move(x + 250, y, steps=10)
+        page.mouse.up()
+        wait_for(page, lambda: view()["preset"] == "custom", what="a custom view")
+        turned = view()["yaw"]
+        assert abs((turned - yaw_of["operator"] + 180) % 360 - 180) > 20
+        wait_for(page, lambda: abs((state()["view_yaw"] - turned + 180) % 360 - 180) < 1.5, what="the server's yaw")
+
+        page.set_viewport_size({"width": 1920, "height": 1080})
+        page.wait_for_timeout(300)
+        fits_the_screen(page)
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "view-1920.png"))
+        browser.close()
+    assert not errors, errors

@@ -1,3 +1,4 @@
+import asyncio
 import io
 
 import numpy as np
@@ -8,6 +9,7 @@ from lilac.app.scene import VIEWS, Mirror
 from lilac.runtime.policy import Policy
 from lilac.runtime.session import Session
 from lilac.world.render import DeskRenderer
+from tests.app_fixtures import Page
 
 
 def test_fallback_frames_are_jpeg_with_the_control_space_drawn(tiny_runs, encoder, sim, robot):
@@ -26,3 +28,23 @@ def test_fallback_frames_are_jpeg_with_the_control_space_drawn(tiny_runs, encode
     assert plain.shape == drawn.shape == (240, 320, 3)
     changed = np.abs(drawn.astype(int) - plain.astype(int)).max(axis=2) > 60
     assert changed.sum() > 30, "no arrows appeared on the frame"
+
+
+def test_only_a_page_that_asks_gets_frames_and_nothing_renders_before(app_server):
+    streamer = app_server["app"].state.streamer
+
+    async def scenario():
+        async with Page.open(app_server) as drawing, Page.open(app_server) as fallback:
+            await drawing.next("state")
+            await asyncio.sleep(0.5)
+            assert streamer.render_ms == [], "the server rendered frames nobody asked for"
+            await fallback.send({"type": "frames", "on": True})
+            await asyncio.sleep(1.5)
+            assert fallback.frames > 0 and drawing.frames == 0
+            await fallback.send({"type": "frames", "on": False})
+            await asyncio.sleep(0.3)
+            rendered = len(streamer.render_ms)
+            await asyncio.sleep(1.0)
+            assert len(streamer.render_ms) == rendered, "it kept rendering after the page stopped asking"
+
+    asyncio.run(scenario())

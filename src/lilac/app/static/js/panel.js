@@ -112,7 +112,10 @@ export function reset() {
 
 export function setupPanel() {
   on("open", () => setPill("connection", "connected", true));
-  on("close", (event) => setPill("connection", `disconnected${event.reason ? ": " + event.reason : ""}`, false));
+  on("close", (event) => {
+    setPill("connection", `disconnected${event.reason ? ": " + event.reason : ""}`, false);
+    setRole(link.role); // no control until the server says so again
+  });
   on("hello", hello);
   on("role", (message) => setRole(message.role));
   on("state", showState);
