@@ -1,8 +1,9 @@
 """The app under load: time to hold after the last input, the control loop's rate, input latency.
 
-Serves the real app (LILAC and LILA runs, 640x480 frames streamed) on a local port, as
-``lilac serve`` does, and drives it with a controlling page (a WebSocket client sending the stick
-at 20 Hz and answering pings, as the page's script does) under four loads:
+Serves the real app (LILAC and LILA runs) on a local port, as ``lilac serve`` does, and drives it
+with a controlling page (a WebSocket client sending the stick at 20 Hz and answering pings, as the
+page's script does; it asks for no frames, as a page with WebGL: ``view_bench.py`` measures the
+3D view's cost) under four loads:
 
 - ``idle``: the controller alone;
 - ``clients``: ``--clients`` more pages watching (default 200, in a separate process: each reads
