@@ -194,7 +194,7 @@ def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_ser
         # An instruction: arrows at the hand, as long as a second of a full push.
         page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))
         page.press("#utterance", "Enter")
-        wait_for(page, lambda: arrows_follow(view(), state()), 10, f"arrows for the instruction ({errors})")
+        wait_for(page, lambda: arrows_follow(view(), state()), 30, f"arrows for the instruction ({errors})")
         hand = np.array(view()["hand"])
         assert np.linalg.norm(hand - np.array(state()["ee"])) < 0.01
         axes = np.array(state()["axes"])
@@ -220,7 +220,7 @@ def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_ser
         page.fill("#utterance", exemplar(session, "directional"))
         page.press("#utterance", "Enter")
         wait_for(page, lambda: len(state()["stack"]) == 1, what="the correction")
-        wait_for(page, lambda: arrows_follow(view(), state()), 10, "arrows for the corrected space")
+        wait_for(page, lambda: arrows_follow(view(), state()), 30, "arrows for the corrected space")
         assert np.abs(np.array(state()["axes"]) - axes).max() > 0.1 * np.abs(axes).max()
 
         # Presets: the camera moves there, and the server reads directions from where it looks.
@@ -250,6 +250,7 @@ def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_ser
         page.set_viewport_size({"width": 1920, "height": 1080})
         page.wait_for_timeout(300)
         fits_the_screen(page)
+        assert page.input_value("#task") == state()["task"]  # kept through any reconnect
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "view-1920.png"))
         browser.close()

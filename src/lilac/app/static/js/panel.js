@@ -46,6 +46,7 @@ function hello(message) {
   setRole(message.role);
   fill($("task"), message.tasks);
   fill($("condition"), message.conditions);
+  shown.task = shown.condition = null; // new options: the next state selects the server's again
   $("frame").textContent = message.frame === "robot" ? "directions: the robot's frame" : "directions: as you see them";
 }
 

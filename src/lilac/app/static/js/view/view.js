@@ -50,6 +50,12 @@ export class View3D {
     this.scene.add(this.cameras.main);
     headlight(built.header, this.cameras.main);
     this.arrows = new ControlArrows(this.scene);
+    // Compile every shader program now, the arrows' too (shown for the moment): a program first
+    // compiled when the first control space arrives held a software renderer's page up for
+    // seconds, past the server's ping.
+    this.arrows.show([[0.1, 0, 0, 0, 0, 0.5]]);
+    this.renderer.compile(this.scene, this.cameras.main);
+    this.arrows.show([]);
     this.poses = new PoseBuffer();
     this.inset = { x: 0, y: 0, width: 1, height: 1 };
     this.hand = [0.5, 0, 0.3];
