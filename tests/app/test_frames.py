@@ -39,7 +39,10 @@ def test_only_a_page_that_asks_gets_frames_and_nothing_renders_before(app_server
             await asyncio.sleep(0.5)
             assert streamer.render_ms == [], "the server rendered frames nobody asked for"
             await fallback.send({"type": "frames", "on": True})
-            await asyncio.sleep(1.5)
+            for _ in range(100):  # the streamer's GL context and first frame (seconds on a loaded machine)
+                if fallback.frames:
+                    break
+                await asyncio.sleep(0.1)
             assert fallback.frames > 0 and drawing.frames == 0
             await fallback.send({"type": "frames", "on": False})
             await asyncio.sleep(0.3)
