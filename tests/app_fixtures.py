@@ -9,9 +9,12 @@ import pytest
 import websockets
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+# WebGL on SwiftShader (Chromium's CPU Vulkan), asked for explicitly: the automatic fallback to it
+# is deprecated, and --enable-unsafe-swiftshader keeps it on for pages on loopback.
 FLAGS = [
     "--no-sandbox",
-    "--disable-gpu",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",

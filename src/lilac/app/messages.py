@@ -20,6 +20,7 @@ SEED_LIMIT = 2**32
 PING_LIMIT = 2**31  # ping ids the server draws
 STICK_SIZES = (2, 6)  # a 2-axis stick; 6 axes in teleop (x, y, z, roll, pitch, yaw)
 MAX_AUDIO_BYTES = 512 * 1024  # a 16 s WAV at 16 kHz; the page's Opus clips take about 4 KB a second
+YAW_LIMIT = 360.0  # degrees either way: the page sends its camera's yaw in [0, 360)
 
 
 class MessageError(ValueError):
@@ -105,11 +106,14 @@ def parse(raw: str | bytes, extra: dict[str, Callable[[dict], dict]] | None = No
                 raise MessageError(f"seed must be an integer in [0, {SEED_LIMIT})")
             out["seed"] = seed
         return out
-    if kind == "record":
+    if kind in ("record", "frames"):  # frames: a page without WebGL asks for the server-rendered view
         _fields(message, {"on"})
         if not isinstance(message.get("on"), bool):
-            raise MessageError("record needs on: true or false")
+            raise MessageError(f"{kind} needs on: true or false")
         return {"type": kind, "on": message["on"]}
+    if kind == "view":  # the page's camera moved: where the person looks from
+        _fields(message, {"yaw"})
+        return {"type": kind, "yaw": _number(message.get("yaw"), "yaw", -YAW_LIMIT, YAW_LIMIT)}
     if kind == "pop":
         _fields(message, set())
         return {"type": kind}

@@ -1,5 +1,6 @@
-// The human study's page flow, on top of the control page (app.js): the participant id, the
-// instructions, each method's description, the task videos, the practice and the timed trials
+// The human study's page flow, on top of the control page (js/main.js, which dispatches every
+// server message as a "lilac-message" event and sends with `window.lilacSend`): the participant id,
+// the instructions, each method's description, the task videos, the practice and the timed trials
 // (with the live subtask scores), the questionnaire, and the experimenter's panel.
 //
 // The server owns the state: every tick's state carries the study's light view (state.study:
