@@ -93,11 +93,45 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         assert np.linalg.norm(np.array(later["ee"]) - np.array(held["ee"])) < 0.002, "the robot kept moving"
         forward["on"] = True
         wait_for(page, lambda: not session.snapshot()["watchdog"], what="input to resume")
+        pick_a_condition_then_reset_and_be_refused_with_a_reason(page, session)
 
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "app.png"), full_page=True)
         browser.close()
     assert (ARTIFACTS / "app.png").stat().st_size > 10_000
+
+
+def pick_a_condition_then_reset_and_be_refused_with_a_reason(page, session) -> None:
+    """The selectors show what is in force; a pick waits, marked, for Reset. Words LILA cannot take
+    are "Refused" with the reason, never "Not understood"; words not understood are."""
+    state = lambda: page.evaluate("window.lilacState")  # noqa: E731
+    page.select_option("#condition", "lila")
+    assert "applies on Reset" in page.text_content("#pending")
+    seq = state()["seq"]
+    wait_for(page, lambda: state()["seq"] > seq + 3, what="a few states")
+    assert page.input_value("#condition") == "lila" and state()["condition"] == "lilac"
+    assert "pending" in page.get_attribute("#condition", "class")
+    page.click("#reset")
+    wait_for(page, lambda: state()["condition"] == "lila", 30, what="the reset to lila")  # a reset takes seconds
+    wait_for(page, lambda: not page.text_content("#pending"), what="the pick applied")
+    assert "pending" not in (page.get_attribute("#condition", "class") or "")
+
+    page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))
+    page.press("#utterance", "Enter")
+    wait_for(page, lambda: state()["instruction"], what="the instruction")
+    page.fill("#utterance", exemplar(session, "directional"))
+    page.press("#utterance", "Enter")
+    refused = wait_for(page, lambda: (t := page.text_content("#reply")).startswith("Refused") and t, what="a refusal")
+    assert "takes no corrections" in refused and "not understood" not in refused.lower(), refused
+    page.fill("#utterance", "zorble quantic fnord")
+    page.press("#utterance", "Enter")
+    unknown = wait_for(
+        page, lambda: (t := page.text_content("#reply")).startswith("Not understood") and t, what="no match"
+    )
+    assert unknown.lower().count("not understood") == 1, unknown
+
+    session.reset("open-drawer", 5, "lilac")  # what is in force changes elsewhere: the selector follows
+    wait_for(page, lambda: page.input_value("#condition") == "lilac", what="the selector to follow the server")
 
 
 def canvas_shot(page) -> np.ndarray:

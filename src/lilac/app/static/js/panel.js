@@ -3,13 +3,18 @@
 // something (say, pop, undo, gripper, reset, record). The episode controls (condition, task, seed,
 // reset, record) are used only where the page has them: the human study's page has none (its plan
 // sets the scene).
+//
+// The condition and task selectors show what is in force (the server's state). A person may pick
+// another one: it stays picked, marked as pending, until Reset applies it (or they pick back).
 
 import { link, on, send } from "./connection.js";
 
 const $ = (id) => document.getElementById(id);
 const AXIS_NAMES = ["x", "y", "z", "roll", "pitch", "yaw"];
 const STICK_NAMES = { 2: ["left/right", "up/down"], 6: ["forward/back", "left/right", "up/down", "roll", "pitch", "yaw"] };
-const shown = { task: null, condition: null }; // what the server last said, so a choice in progress is kept
+const EPISODE_CHOICES = ["task", "condition"];
+const inForce = { task: null, condition: null }; // what the server's state last said
+const picked = { task: false, condition: false }; // the person chose another one, for the next Reset
 
 export function escape(text) {
   return String(text).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[c]);
@@ -40,16 +45,38 @@ function setRole(role) {
   setPill("role", role === "controller" ? "you control the robot" : "watching", role === "controller");
 }
 
-function fill(select, values) {
-  if (select) select.replaceChildren(...values.map((v) => new Option(v, v)));
+// New options (every connection): a pick still on offer stays picked, the rest follow the next state.
+function fill(name, values) {
+  const select = $(name);
+  if (!select) return;
+  const choice = select.value;
+  select.replaceChildren(...values.map((v) => new Option(v, v)));
+  picked[name] = picked[name] && values.includes(choice);
+  if (picked[name]) select.value = choice;
 }
 
 function hello(message) {
   setRole(message.role);
-  fill($("task"), message.tasks);
-  fill($("condition"), message.conditions);
-  shown.task = shown.condition = null; // new options: the next state selects the server's again
+  fill("task", message.tasks);
+  fill("condition", message.conditions);
   if ($("frame")) $("frame").textContent = message.frame === "robot" ? "directions: the robot's frame" : "directions: as you see them";
+}
+
+// Every state: a selector the person has not touched snaps to what is in force; one they changed
+// keeps their choice and says it waits for Reset.
+function showChoices(state) {
+  const pending = [];
+  for (const name of EPISODE_CHOICES) {
+    const select = $(name);
+    if (!select) continue;
+    inForce[name] = state[name];
+    if (select.value === state[name]) picked[name] = false;
+    if (!picked[name] && select.value !== state[name]) select.value = state[name];
+    select.classList.toggle("pending", picked[name]);
+    if (picked[name]) pending.push(`${name} ${select.value}`);
+  }
+  if ($("pending")) setText("pending", pending.length ? `${pending.join(", ")}: applies on Reset (now ${EPISODE_CHOICES
+    .filter((n) => picked[n]).map((n) => inForce[n]).join(", ")})` : "");
 }
 
 function showState(state) {
@@ -59,9 +86,7 @@ function showState(state) {
     : state.stopped ? "stopped" : "";
   setPill("watchdog", held || "live", !held);
   setText("rate", state.loop && state.loop.period_ms_median ? `tick ${Math.round(state.loop.period_ms_median)} ms` : "");
-  for (const name of ["task", "condition"]) {
-    if ($(name) && state[name] !== shown[name]) $(name).value = shown[name] = state[name]; // only when the server's changes
-  }
+  showChoices(state);
   const items = [];
   if (state.instruction) items.push(`<li><b>instruction:</b> ${escape(state.instruction)}</li>`);
   state.stack.forEach((text, i) => items.push(`<li>${escape(text)} <span class="muted">(as "${escape(state.understood[i])}")</span></li>`));
@@ -95,10 +120,13 @@ function showReply(reply) {
       : reply.episode === null ? "nothing recorded" : `saved episode ${reply.episode} to ${reply.dataset}`;
     return;
   }
+  if (reply.act === "reset") {
+    picked.task = picked.condition = false; // applied: the selectors follow what is in force again
+  }
   if (reply.accepted === false) {
     box.className = "refused";
     const hints = reply.suggestions && reply.suggestions.length ? ` Try: ${reply.suggestions.map((s) => `"${s}"`).join(", ")}` : "";
-    box.textContent = `Not understood: ${reply.reason}.${hints}`;
+    box.textContent = `${describeRefusal(reply)}.${hints}`;
   } else if (reply.act === "instruction" || reply.act === "correction") {
     box.className = "accepted";
     box.textContent = `${reply.act}: "${reply.text}" understood as "${reply.exemplar}"`;
@@ -106,6 +134,14 @@ function showReply(reply) {
     box.className = "accepted";
     box.textContent = reply.act === "pop" ? (reply.popped ? `popped "${reply.popped}"` : "nothing to pop") : reply.act;
   }
+}
+
+// Words not understood, or understood and refused (a condition that takes no corrections, a full
+// stack): the two are told apart, so a person does not rephrase words that were understood.
+export function describeRefusal(reply) {
+  if (reply.act !== "none" && reply.exemplar) return `Refused: ${reply.reason} (understood as "${reply.exemplar}")`;
+  const reason = String(reply.reason || "");
+  return /^not understood\b/i.test(reason) ? `Not understood${reason.slice("not understood".length)}` : `Not understood: ${reason}`;
 }
 
 export function reset() {
@@ -137,6 +173,12 @@ export function setupPanel() {
   $("gripper").addEventListener("click", () => send({ type: "gripper", command: "toggle" }));
   $("reset")?.addEventListener("click", reset);
   $("record")?.addEventListener("change", (event) => send({ type: "record", on: event.target.checked }));
+  for (const name of EPISODE_CHOICES) {
+    $(name)?.addEventListener("change", (event) => {
+      picked[name] = event.target.value !== inForce[name];
+      showChoices({ ...inForce });
+    });
+  }
   document.querySelectorAll("[data-say]").forEach((b) => b.addEventListener("click", () => send({ type: "say", text: b.dataset.say })));
   setRole(link.role);
 }

@@ -8,6 +8,7 @@
 // setupSpeech(container): the button and the status line are built inside `container`.
 
 import { link, on, sendBytes } from "./connection.js";
+import { describeRefusal } from "./panel.js";
 
 const KEY = "t";
 const GAMEPAD_BUTTON = 2; // X on a standard-mapping pad (A gripper, B pop, Start reset)
@@ -106,9 +107,8 @@ export function setupSpeech(container) {
     speech.heard = reply.speech.heard;
     speech.reply = reply;
     if (!reply.speech.heard) return show("refused", reply.reason);
-    const meaning = !reply.accepted ? `not understood: ${reply.reason}`
-      : reply.exemplar ? `${reply.act} "${reply.exemplar}"` : reply.act;
-    show("heard", `heard "${reply.speech.heard}" as ${meaning}`);
+    if (!reply.accepted) return show("heard", `heard "${reply.speech.heard}": ${describeRefusal(reply)}`);
+    show("heard", `heard "${reply.speech.heard}" as ${reply.exemplar ? `${reply.act} "${reply.exemplar}"` : reply.act}`);
   });
 
   // The three ways to hold the button. The key works unless the person is typing.
