@@ -25,7 +25,10 @@ MESSAGE_RATES = {
     "reset": (2.0, 6),
     "record": (1.0, 4),
     "speech": (2.0, 8),  # push-to-talk clips; a page sends one per key press (extra ones get "busy")
-    "study": (5.0, 20),  # the human study's page: a click per step, a survey's answers
+    # the human study's page: a click per step, a survey's answers; the burst stays within the
+    # requests a page may have waiting (clients.COMMANDS_WAITING), so a flood is refused by its rate
+    # however fast the worker drains them
+    "study": (5.0, 16),
     "view": (10.0, 30),  # the page sends its camera's yaw at most 4 times a second while it orbits
     "frames": (2.0, 6),
 }
