@@ -78,6 +78,8 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         assert change > 0.1, f"the correction changed the space by only {change:.1%}"
         page.keyboard.press("Escape")
         wait_for(page, lambda: state()["stack"] == [], what="the pop")
+        # Before the watchdog's part: its dropped messages may cost the socket (a pong missed).
+        pick_a_condition_then_reset_and_be_refused_with_a_reason(page, session)
 
         page.click("#view")
         page.keyboard.down("ArrowUp")
@@ -93,7 +95,6 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         assert np.linalg.norm(np.array(later["ee"]) - np.array(held["ee"])) < 0.002, "the robot kept moving"
         forward["on"] = True
         wait_for(page, lambda: not session.snapshot()["watchdog"], what="input to resume")
-        pick_a_condition_then_reset_and_be_refused_with_a_reason(page, session)
 
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "app.png"), full_page=True)
