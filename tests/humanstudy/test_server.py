@@ -37,7 +37,7 @@ def get(url: str) -> tuple[int, bytes, str]:
 
 def test_the_study_page_and_its_videos_are_served_behind_the_same_guard(served):
     status, body, _ = get(served["url"])
-    assert status == 200 and b"/static/study.js" in body and b"/static/app.js" in body
+    assert status == 200 and b"/static/study.js" in body and b"/static/js/main.js" in body
     assert get(served["url"].split("?")[0])[0] == 403  # the token is still needed
     base = served["origin"]
     status, body, kind = get(f"{base}/study-media/open-drawer.mp4")

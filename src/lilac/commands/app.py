@@ -21,6 +21,7 @@ class ServeArgs:
     record_dir: Path = Path("out/recorded")
     """Dataset that record mode appends to (created if missing)."""
     width: int = 640
+    """Size of the server-rendered fallback view, for a browser without WebGL (pages draw the desk themselves)."""
     height: int = 480
     token: str | None = None
     """Access token of the printed URL (default: a new random one each run)."""
@@ -33,7 +34,8 @@ class ServeArgs:
     realtime: bool = True
     """Enforce real-time scheduling on the Franka (PREEMPT_RT kernel); --no-realtime for franky-sim."""
     frame: Literal["view", "robot"] = "view"
-    """Frame of directional corrections: the live view's ("left" is the screen's left) or the robot's own."""
+    """Frame of directional corrections: the controlling page's camera ("left" is the screen's left,
+    wherever the person turns the view; the default view stands behind the robot) or the robot's own."""
     teleop: bool = True
     """Offer the teleop condition: direct hand control for recording demonstrations and corrections."""
     kinesthetic: bool = False
@@ -103,8 +105,8 @@ def check_address(args) -> None:
 
 def open_session(args, runs, teleop: bool = False, kinesthetic: bool = False):
     """The robot of ``args`` (``make_serve_robot``), one policy per run (``condition_name``), and the
-    teleop/kinesthetic conditions when asked, as a ``Session``; directions in the view's frame unless
-    ``args.frame`` is "robot"."""
+    teleop/kinesthetic conditions when asked, as a ``Session`` (the app sets the frame of directions:
+    ``args.frame``)."""
     from lilac.language.encoder import CachedEncoder, SentenceEncoder
     from lilac.runtime.policy import Policy
     from lilac.runtime.session import Session
@@ -124,13 +126,7 @@ def open_session(args, runs, teleop: bool = False, kinesthetic: bool = False):
             policies["teleop"] = TeleopPolicy(labeler, robot.control_hz)
         if kinesthetic:
             policies["kinesthetic"] = KinestheticPolicy(labeler, robot.control_hz)
-    session = Session(policies, robot)
-    if args.frame == "view":
-        from lilac.language.viewpoint import yaw_of_view
-        from lilac.world.scene import CAMERAS
-
-        session.set_view_yaw(yaw_of_view(*CAMERAS["overview"][:2]))  # the live view's camera
-    return session
+    return Session(policies, robot)
 
 
 def run_app(args, sock, session, record_dir: Path, mode=None, label: str = "lilac app") -> None:
@@ -138,7 +134,7 @@ def run_app(args, sock, session, record_dir: Path, mode=None, label: str = "lila
     from lilac.app.server import AppConfig, create_app
     from lilac.app.serving import public_url, uvicorn_server
 
-    config = AppConfig(width=args.width, height=args.height, host=args.host, token=args.token)
+    config = AppConfig(frame=args.frame, width=args.width, height=args.height, host=args.host, token=args.token)
     transcriber = make_transcriber(args) if hasattr(args, "speech") else None
     app = create_app(session, record_dir, config, transcriber=transcriber, mode=mode)
     url = public_url(args.host, sock.getsockname()[1], app.state.token)

@@ -53,7 +53,8 @@ class ServeArgs:
     realtime: bool = True
     """Enforce real-time scheduling on the Franka; --no-realtime for franky-sim."""
     frame: Literal["view", "robot"] = "view"
-    """Frame of directional corrections: the live view's or the robot's own."""
+    """Frame of directional corrections: the controlling page's camera ("left" is the screen's
+    left) or the robot's own."""
 
 
 @dataclass

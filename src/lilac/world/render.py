@@ -22,9 +22,9 @@ class DeskRenderer:
     """Offscreen frames of ``sim``: a ``DeskSim``, or anything with a MuJoCo ``model`` (a robot
     backend) when ``frame`` is always given the ``MjData`` to draw."""
 
-    def __init__(self, sim: DeskSim, width: int = 320, height: int = 240, camera: str = "overview"):
+    def __init__(self, sim: DeskSim, width: int = 320, height: int = 240, camera: str | mujoco.MjvCamera = "overview"):
         cameras = [sim.model.camera(i).name for i in range(sim.model.ncam)]
-        if camera not in cameras:
+        if isinstance(camera, str) and camera not in cameras:
             raise ValueError(f"no camera {camera!r} in the scene; its cameras: {', '.join(cameras)}")
         self.sim, self.camera = sim, camera
         try:

@@ -5,16 +5,17 @@
 // is the typed reply plus what was heard (`reply.speech`). Nothing here touches the stick: it
 // keeps sending while one speaks, and the text box works as before.
 //
-// setupSpeech(page, container): `page` gives `on(type, handler)` for server messages,
-// `sendBytes(data)` (false when not connected) and `controller` (true while this page controls
-// the robot); the button and the status line are built inside `container`.
+// setupSpeech(container): the button and the status line are built inside `container`.
+
+import { link, on, sendBytes } from "./connection.js";
+import { describeRefusal } from "./panel.js";
 
 const KEY = "t";
 const GAMEPAD_BUTTON = 2; // X on a standard-mapping pad (A gripper, B pop, Start reset)
 const MAX_SECONDS = 8; // the server refuses longer clips
 const MIME = "audio/webm;codecs=opus";
 
-export function setupSpeech(page, container) {
+export function setupSpeech(container) {
   const button = document.createElement("button");
   button.type = "button";
   button.id = "talk";
@@ -42,7 +43,7 @@ export function setupSpeech(page, container) {
   };
   show("idle", `hold ${KEY.toUpperCase()} to talk`);
 
-  page.on("hello", (hello) => {
+  on("hello", (hello) => {
     button.disabled = !hello.speech;
     if (!hello.speech) show("off", "speech is off on this server");
   });
@@ -58,7 +59,7 @@ export function setupSpeech(page, container) {
     const first = holders.size === 0;
     holders.add(source);
     if (!first || recorder || button.disabled) return;
-    if (!page.controller) return show("refused", "watching: another page controls the robot");
+    if (link.role !== "controller") return show("refused", "watching: another page controls the robot");
     let input;
     try {
       input = await microphone();
@@ -95,20 +96,19 @@ export function setupSpeech(page, container) {
       return show("refused", `too long: hold to talk for one thing at a time (at most ${MAX_SECONDS} s)`);
     }
     const clip = await new Blob(chunks, { type }).arrayBuffer();
-    if (!page.sendBytes(clip)) return show("refused", "not connected: the words were not sent");
+    if (!sendBytes(clip)) return show("refused", "not connected: the words were not sent");
     show("hearing", "hearing...");
   }
 
-  page.on("reply", (reply) => {
+  on("reply", (reply) => {
     if (!reply.speech) return;
     if (released !== null) speech.releaseToReplyMs.push(Math.round(performance.now() - released));
     released = null;
     speech.heard = reply.speech.heard;
     speech.reply = reply;
     if (!reply.speech.heard) return show("refused", reply.reason);
-    const meaning = !reply.accepted ? `not understood: ${reply.reason}`
-      : reply.exemplar ? `${reply.act} "${reply.exemplar}"` : reply.act;
-    show("heard", `heard "${reply.speech.heard}" as ${meaning}`);
+    if (!reply.accepted) return show("heard", `heard "${reply.speech.heard}": ${describeRefusal(reply)}`);
+    show("heard", `heard "${reply.speech.heard}" as ${reply.exemplar ? `${reply.act} "${reply.exemplar}"` : reply.act}`);
   });
 
   // The three ways to hold the button. The key works unless the person is typing.

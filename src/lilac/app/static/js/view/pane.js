@@ -1,0 +1,28 @@
+// The view's markup, shared by every page that shows the desk (index.html, study.html): the 3D
+// canvas, the fallback picture, the overlays (status, gripper and subtasks, camera presets, the
+// inset's frame, the legend). Built into the page's #view-pane before any module looks for them.
+
+const MARKUP = `
+  <div id="view">
+    <canvas id="scene-canvas" aria-label="the desk in 3D: drag to orbit, right-drag to pan, scroll to zoom"></canvas>
+    <img id="fallback" alt="the desk, drawn by the server" hidden>
+    <div id="view-status" class="overlay" role="status">loading the 3D view</div>
+    <div id="scene-info" class="overlay">
+      <div id="gripper-state" class="chip"></div>
+      <div id="subtasks"></div>
+    </div>
+    <div id="presets" class="overlay" role="group" aria-label="camera">
+      <button data-view="operator" id="view-operator" title="from behind the robot, where you stand to operate it">Operator</button>
+      <button data-view="side" id="view-side">Side</button>
+      <button data-view="top" id="view-top">Top</button>
+      <button data-view="across" id="view-across" title="across the desk, facing the robot">Across</button>
+      <button data-view="hand" id="view-hand" title="close behind the hand, following it">Hand</button>
+    </div>
+    <div id="inset-frame" class="overlay"><span>hand close-up</span></div>
+    <div id="legend" class="overlay"></div>
+  </div>
+`;
+
+export function buildViewPane() {
+  document.getElementById("view-pane").innerHTML = MARKUP;
+}
