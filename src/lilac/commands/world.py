@@ -126,17 +126,14 @@ def _policy_rollout(args: RenderArgs, sim, task: str, on_tick) -> dict:
     from lilac.robot.desk import DeskRobot
     from lilac.runtime.policy import Policy
     from lilac.study.episode import Condition, run_episode
-    from lilac.study.operator import PRESETS
+    from lilac.study.operator import preset
 
-    if args.operator not in PRESETS:
-        raise ValueError(f"unknown --operator {args.operator!r}; expected one of {', '.join(PRESETS)}")
+    operator = preset(args.operator)  # refuses an unknown name, listing the presets
     if not args.max_seconds > 0:
         raise ValueError("--max-seconds must be positive")
     policy = Policy.load(args.run)
     condition = Condition(policy.kind, policy.kind, corrections=policy.kind == "lilac")
-    record = run_episode(
-        DeskRobot(sim=sim), policy, condition, task, args.seed, PRESETS[args.operator], args.max_seconds, on_tick
-    )
+    record = run_episode(DeskRobot(sim=sim), policy, condition, task, args.seed, operator, args.max_seconds, on_tick)
     return {
         "by": f"{policy.kind} run {args.run} with the {args.operator} operator",
         "subtasks": record.subtasks,
