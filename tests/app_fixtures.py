@@ -138,3 +138,29 @@ def wait_for(page, predicate, timeout: float = 10.0, what: str = "condition"):
             return value
         page.wait_for_timeout(50)
     raise AssertionError(f"timed out waiting for {what}")
+
+
+def controlling(page) -> bool:
+    """Connected, in control, and the state flowing (a page whose build held its script up past a
+    ping was dropped and reconnects: words typed meanwhile are refused as not sent)."""
+    text = page.evaluate(
+        "[document.getElementById('connection').textContent, document.getElementById('role').textContent]"
+    )
+    return text[0] == "connected" and "control" in text[1] and bool(page.evaluate("window.lilacState"))
+
+
+def type_words(page, text: str, until, timeout: float = 10.0, what: str = "the reply"):
+    """Type ``text`` into the page and wait for ``until``. On a loaded machine SwiftShader can hold
+    the page's script past a ping, so the server drops it and it reconnects; words typed or
+    answered meanwhile are lost, so they are typed again once the page is back in control."""
+    for _ in range(3):
+        wait_for(page, lambda: controlling(page), 30, "control")
+        page.fill("#utterance", text)
+        page.press("#utterance", "Enter")
+        try:
+            return wait_for(page, until, timeout, what)
+        except AssertionError:
+            reply = page.text_content("#reply") or ""
+            if controlling(page) and "not sent" not in reply:
+                raise AssertionError(f"timed out waiting for {what}; the page says {reply!r}") from None
+    raise AssertionError(f"timed out waiting for {what}: the page kept losing its connection")

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.app_fixtures import CHROMIUM, FLAGS, wait_for
+from tests.app_fixtures import CHROMIUM, FLAGS, controlling, type_words, wait_for
 
 ARTIFACTS = Path(os.environ.get("LILAC_ARTIFACTS", "out/test-artifacts"))
 
@@ -18,15 +18,6 @@ def exemplar(session, kind: str, meaning: str | None = None) -> str:
     return next(
         e.text for e in session.policy.index.exemplars if e.kind == kind and (meaning is None or e.meaning == meaning)
     )
-
-
-def controlling(page) -> bool:
-    """Connected, in control, and the state flowing (a page whose build held its script up past a
-    ping was dropped and reconnects: words typed meanwhile are refused as not sent)."""
-    text = page.evaluate(
-        "[document.getElementById('connection').textContent, document.getElementById('role').textContent]"
-    )
-    return text[0] == "connected" and "control" in text[1] and bool(page.evaluate("window.lilacState"))
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
@@ -53,9 +44,7 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         wait_for(page, lambda: controlling(page), timeout=30, what="control")
 
         state = lambda: page.evaluate("window.lilacState")  # noqa: E731
-        page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))
-        page.press("#utterance", "Enter")
-        wait_for(page, lambda: state()["instruction"], what="the instruction")
+        type_words(page, exemplar(session, "instruction", "open-drawer"), lambda: state()["instruction"])
         base_axes = np.array(state()["axes"])
         assert base_axes.shape == (2, 6)
 
@@ -70,9 +59,7 @@ def test_type_steer_correct_pop_and_watchdog_in_chromium(app_server):
         moved = np.linalg.norm(np.array(state()["ee"]) - before)
         assert moved > 0.3 * 1.5 * speeds.max() > 0.002, f"holding {key} moved the hand {moved:.4f} m"
 
-        page.fill("#utterance", exemplar(session, "directional"))
-        page.press("#utterance", "Enter")
-        wait_for(page, lambda: len(state()["stack"]) == 1, what="the correction on the stack")
+        type_words(page, exemplar(session, "directional"), lambda: len(state()["stack"]) == 1)
         corrected_axes = np.array(wait_for(page, lambda: state()["axes"], what="axes"))
         change = np.abs(corrected_axes - base_axes).max() / np.abs(base_axes).max()
         assert change > 0.1, f"the correction changed the space by only {change:.1%}"
@@ -117,9 +104,7 @@ def pick_a_condition_then_reset_and_be_refused_with_a_reason(page, session) -> N
     wait_for(page, lambda: not page.text_content("#pending"), what="the pick applied")
     assert "pending" not in (page.get_attribute("#condition", "class") or "")
 
-    page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))
-    page.press("#utterance", "Enter")
-    wait_for(page, lambda: state()["instruction"], what="the instruction")
+    type_words(page, exemplar(session, "instruction", "open-drawer"), lambda: state()["instruction"])
     page.fill("#utterance", exemplar(session, "directional"))
     page.press("#utterance", "Enter")
     refused = wait_for(page, lambda: (t := page.text_content("#reply")).startswith("Refused") and t, what="a refusal")
@@ -204,8 +189,7 @@ def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_ser
         assert page.locator("#subtasks span").count() == len(state()["subtasks"]) > 0
 
         # An instruction: arrows at the hand, as long as a second of a full push.
-        page.fill("#utterance", exemplar(session, "instruction", "open-drawer"))
-        page.press("#utterance", "Enter")
+        type_words(page, exemplar(session, "instruction", "open-drawer"), lambda: state()["instruction"])
         wait_for(page, lambda: arrows_follow(view(), state()), 30, f"arrows for the instruction ({errors})")
         hand = np.array(view()["hand"])
         assert np.linalg.norm(hand - np.array(state()["ee"])) < 0.01
@@ -229,9 +213,7 @@ def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_ser
         assert (np.abs(after[inset] - before[inset]).max(axis=2) > 40).sum() > 300, "the inset did not follow"
 
         # A correction: the arrows follow the new control space.
-        page.fill("#utterance", exemplar(session, "directional"))
-        page.press("#utterance", "Enter")
-        wait_for(page, lambda: len(state()["stack"]) == 1, what="the correction")
+        type_words(page, exemplar(session, "directional"), lambda: len(state()["stack"]) == 1)
         wait_for(page, lambda: arrows_follow(view(), state()), 30, "arrows for the corrected space")
         assert np.abs(np.array(state()["axes"]) - axes).max() > 0.1 * np.abs(axes).max()
 
