@@ -31,17 +31,17 @@ from __future__ import annotations
 import math
 import re
 import threading
-from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
+from lilac.humanstudy.episode import RunningEpisode
 from lilac.humanstudy.events import EventLog
 from lilac.humanstudy.materials import load_materials
 from lilac.humanstudy.messages import parse_study
 from lilac.humanstudy.plan import Plan, id_range, load_plan, plan_digest
-from lilac.humanstudy.protocol import EPISODE_KINDS, Progress, ProtocolError, Step, steps_for
-from lilac.humanstudy.videos import video_path
+from lilac.humanstudy.protocol import Progress, ProtocolError, steps_for
+from lilac.humanstudy.view import step_content, step_view
 from lilac.robot.base import RobotError
 from lilac.runtime.session import Session
 from lilac.world.tasks import SUBTASKS
@@ -54,40 +54,6 @@ BETWEEN = "no episode is running: press Start when the page asks"
 
 def participant_root(root: Path, pid: str) -> Path:
     return Path(root) / "participants" / pid
-
-
-@dataclass
-class RunningEpisode:
-    """The live counts of one running practice or trial episode (updated on the control thread)."""
-
-    step: Step
-    attempt: int
-    start_tick: int
-    limit_ticks: int
-    hz: float
-    track: Callable[[], dict[str, bool]] | None  # the plan task's predicates; None: the experimenter scores
-    subtasks: dict[str, bool] = field(default_factory=lambda: dict.fromkeys(SUBTASKS, False))
-    reached: dict[str, int] = field(default_factory=dict)  # subtask -> tick it was first reached
-    pending: list[tuple[str, bool, int]] = field(default_factory=list)  # world subtask events to log
-    ticks: int = 0
-    correction_ticks: int = 0
-    corrections: int = 0
-    misunderstood: int = 0
-    utterances: int = 0
-    outcome: str | None = None
-    _claim: threading.Lock = field(default_factory=threading.Lock)
-
-    @property
-    def manual(self) -> bool:
-        return self.track is None
-
-    def claim(self, outcome: str) -> bool:
-        """End the episode with ``outcome``; False if something else already ended it."""
-        with self._claim:
-            if self.outcome is not None:
-                return False
-            self.outcome = outcome
-            return True
 
 
 class StudyMode:
@@ -136,53 +102,11 @@ class StudyMode:
 
     def _refresh(self) -> None:
         """Rebuild the light view (under the lock, after every change)."""
-        if self.progress is None:
-            self._view = {"participant": None, "ids": id_range(self.plan)}
-            return
-        p, step = self.progress, self.progress.step
-        view = {
-            "participant": self.pid,
-            "step": p.index,
-            "steps": len(p.steps),
-            "kind": step.kind,
-            "phase": p.phase,
-            "attempt": p.attempt,
-            "blocks": len(self.plan.config.conditions),
-            "trials": self.plan.config.trials_per_task,
-            "manual": self.manual and step.kind in EPISODE_KINDS,
-            **step.as_dict(),
-        }
-        view.pop("index", None)
-        if p.ended is not None:
-            view["result"] = {k: p.ended.get(k) for k in ("outcome", "subtasks", "seconds", "seconds_to_complete")}
-        self._view = view
+        self._view = step_view(self.plan, self.progress, self.pid, self.manual)
 
     def content(self) -> dict:
         """The current step's full content: what the page shows at this step."""
-        view = self.snapshot()
-        if self.progress is None:
-            return {"type": "study", **view, "content": {"kind": "join"}}
-        step, m = self.progress.step, self.materials
-        method = f"Method {step.block + 1} of {len(self.plan.config.conditions)}" if step.block is not None else None
-        content: dict = {"kind": step.kind, "method": method}
-        if step.kind == "instructions":
-            content["blocks"] = m.instructions
-        elif step.kind == "done":
-            content["blocks"] = m.done
-        elif step.kind == "description":
-            content["blocks"] = m.conditions[step.condition]
-        elif step.kind in ("video", *EPISODE_KINDS):
-            content["task_text"] = m.tasks[step.task]
-            if step.kind == "video":
-                content["video"] = (
-                    f"/study-media/{step.task}.mp4" if video_path(self.root, step.task).exists() else None
-                )
-        elif step.kind == "survey":
-            survey = m.survey
-            content |= {"points": survey.points, "low": survey.low, "high": survey.high}
-            content["items"] = [{"id": i.id, "text": i.text} for i in survey.items]
-            content["answers"], content["submitted"] = dict(self.progress.answers), self.progress.submitted
-        return {"type": "study", **view, "content": content}
+        return step_content(self.snapshot(), self.progress, self.materials, self.root, len(self.plan.config.conditions))
 
     # --- requests from the page (a page worker thread) ------------------------------------------------
     def handle(self, message: dict) -> dict | None:
@@ -433,19 +357,7 @@ class StudyMode:
         episode, session = self.episode, self.session
         if episode is None or episode.outcome is not None:
             return
-        episode.ticks = session.tick_count - episode.start_tick
-        episode.correction_ticks += bool(session.policy.stack)
-        if episode.track is not None:
-            with session.lock:  # the predicates read the scene: not while a reset moves it
-                now = episode.track()
-            for name, done in now.items():
-                if done and not episode.subtasks.get(name):
-                    episode.subtasks[name] = True
-                    episode.reached[name] = episode.ticks
-                    episode.pending.append((name, True, episode.ticks))
-        outcome = "complete" if episode.subtasks["complete"] else None
-        if outcome is None and episode.ticks >= episode.limit_ticks:
-            outcome = "time_limit"
+        outcome = episode.advance(session.tick_count, bool(session.policy.stack), session.lock)
         if outcome is not None and episode.claim(outcome):
             session.paused = BETWEEN  # held from the next tick: nothing waits for the commit
             self.worker.submit(self._finish_locked, episode, "")
