@@ -114,3 +114,22 @@ def test_a_referent_means_the_object_on_the_desk(sim):
     assert np.all(towards["bin"][2:] == 0)  # not the generator's point 22 cm above the bin
     named = {c.meaning for c, _ in candidates(sim, scale, task="clean-trash") if c.kind == "referential"}
     assert named <= {"paper", "bin"}  # only what the task is about, not whatever lies ahead
+
+
+def test_the_operator_does_not_repeat_a_correction_that_got_the_hand_stuck(lilac, sim):
+    from lilac.study.operator import OperatorConfig, SimulatedOperator
+
+    sim.reset(21)  # never stepped: whatever the operator says, the hand stays where it is
+    person = SimulatedOperator("clean-trash", 21, OperatorConfig(max_corrections=20), speaks=True)
+    assert lilac.say("throw the paper in the bin").accepted
+    said, say = [], person._say
+
+    def saying(policy, intent):
+        said.append((intent.meaning, set(person._stuck)))  # what it says, and what had got it stuck by then
+        return say(policy, intent)
+
+    person._say = saying
+    for _ in range(300):
+        person.decide(sim, lilac)
+    assert len(person._stuck) >= 2
+    assert all(meaning not in stuck for meaning, stuck in said), said

@@ -82,3 +82,4 @@ def test_a_referent_is_named_only_when_heading_for_it(sim):
     assert chosen.kind == "referential" and chosen.meaning == "bin"
     away = -towards_bin
     assert choose(sim, towards_bin, away, SCALE).kind == "directional"
+    assert choose(sim, towards_bin, towards_bin, SCALE, exclude=frozenset({"bin"})).meaning != "bin"

@@ -98,12 +98,14 @@ def choose(
     scale: np.ndarray,
     stance: float = 0.0,
     task: str | None = None,
+    exclude: frozenset[str] = frozenset(),
 ) -> Candidate | None:
     """The candidate most aligned with ``residual``, or None if none is close (normalised units).
 
     A referent is a candidate only when it is where the operator is going over the desk (the
     horizontal part of ``want`` points at it): a person says "towards the bin" about the bin they
     are heading for, not about whatever happens to lie in the direction of the missing motion.
+    Meanings in ``exclude`` (what just got the hand stuck here) are not said again.
     """
     norm, heading = float(np.linalg.norm(residual)), float(np.linalg.norm(want[:2]))
     if norm < 1e-9:
@@ -111,7 +113,10 @@ def choose(
     scored = [
         (float(direction @ residual) / norm, c)
         for c, direction in candidates(sim, scale, stance, task)
-        if c.kind == "directional" or (heading > 1e-9 and float(direction @ want) / heading >= HEADING)
+        if c.meaning not in exclude
+        and (c.kind == "directional" or (heading > 1e-9 and float(direction @ want) / heading >= HEADING))
     ]
+    if not scored:
+        return None
     score, best = max(scored, key=lambda pair: pair[0])
     return best if score >= MIN_ALIGNMENT else None

@@ -14,7 +14,8 @@ cos(a*, B B^T a*). When the fit stays low, or the hand stops making progress, it
 correction that best explains what the space is missing (``corrections.choose``) and says a
 test-split paraphrase of it (in its own frame, ``stance_degrees``). It pops (the button) when the
 correction has done its job, that is when it no longer wants the motion it asked for, or when the
-hand is stuck with it; it never looks at a space that is not in force. If the correction was
+hand is stuck with it, and then it does not say that correction again while the hand is still
+where it got stuck; it never looks at a space that is not in force. If the correction was
 understood as the opposite direction it says "no, the other way"; if it was understood as
 something else it says "undo that". A budget caps what it says per episode; the pop button is free.
 """
@@ -73,6 +74,9 @@ class OperatorConfig:
     """Ticks from deciding to correct to the words arriving (typing or saying them); the robot runs on."""
     cooldown_ticks: int = 15
     """After a correction or pop, ticks before the next decision, so the new space gets a try."""
+    stuck_radius: float = 0.03
+    """A correction that got the hand stuck is not said again until the hand is this far (metres)
+    from where it stuck: a person tries other words rather than repeat what just did not work."""
     max_corrections: int = 8
     """Budget: utterances (corrections, undo, the other way) per episode; pops are free."""
     stance_degrees: float = 0.0
@@ -145,6 +149,7 @@ class SimulatedOperator:
         self._pending: tuple[int, Candidate] | None = None  # (tick the words arrive, what they mean)
         self._intent: Candidate | None = None  # the correction on the stack, as the operator meant it
         self._attempts: dict[str, int] = {}  # misunderstandings so far, per meaning
+        self._stuck: dict[str, np.ndarray] = {}  # corrections that got the hand stuck, and where
         self._path: deque[np.ndarray] = deque(maxlen=config.stall_ticks)
         self.fit = 1.0  # how well the current space served the last tick's a*
         self.instruction: str | None = None  # the words that set the task, to say again if lost
@@ -236,12 +241,16 @@ class SimulatedOperator:
             wanted = along is not None and float(along @ want) >= c.min_motion
             self._done = 0 if wanted else self._done + 1
             if self._done >= c.patience_ticks or stalled:
+                if stalled and self._intent is not None:
+                    self._stuck[self._intent.meaning] = self._path[-1]
                 self._path.clear()
                 return self._pop(policy)
             return []
         if (self._low_fit >= c.patience_ticks or stalled) and self.spoken < c.max_corrections:
             residual = want if stalled else want - bases @ (bases.T @ want)
-            candidate = choose(sim, residual, want, policy.action_scale, c.stance_degrees, self.task)
+            here = self._path[-1]
+            tried = frozenset(m for m, at in self._stuck.items() if np.linalg.norm(here - at) < c.stuck_radius)
+            candidate = choose(sim, residual, want, policy.action_scale, c.stance_degrees, self.task, tried)
             self._low_fit = 0
             self._path.clear()
             if candidate is not None:
