@@ -47,8 +47,9 @@ class TrainConfig:
     correction_axes: int | None = None
     """Latent models: stick axes of a correction's space (its demonstrations move one way); None: all, as
     the paper (1 measured worse in the study: docs/study.md)."""
-    hand_relative: bool = False
-    """Append each object's position relative to the hand to the state features (the paper: absolute only)."""
+    hand_relative: bool = True
+    """Append each object's position relative to the hand to the state features (the paper: absolute
+    only; measured better in the study, docs/study.md)."""
     threads: int = 1
     """Torch threads. The models are small: a second thread mostly waits (on shared cores, 20x slower)."""
 
