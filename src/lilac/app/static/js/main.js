@@ -10,6 +10,7 @@
 import { TOKEN, connect } from "./connection.js";
 import { setupInput } from "./input.js";
 import { setupPanel } from "./panel.js";
+import { buildSayPane } from "./say-pane.js";
 import { setupSpeech } from "./speech.js";
 import { buildViewPane } from "./view/pane.js";
 import { loadScene } from "./view/payload.js";
@@ -35,6 +36,7 @@ async function setupView() {
 }
 
 buildViewPane();
+buildSayPane();
 setupView(); // first: its downloads start at once, while the rest sets up
 setupPanel();
 setupInput();
