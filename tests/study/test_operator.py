@@ -83,3 +83,16 @@ def test_a_referent_is_named_only_when_heading_for_it(sim):
     away = -towards_bin
     assert choose(sim, towards_bin, away, SCALE).kind == "directional"
     assert choose(sim, towards_bin, towards_bin, SCALE, exclude=frozenset({"bin"})).meaning != "bin"
+
+
+def test_a_hand_turning_in_place_is_making_progress():
+    from lilac.world.rotations import exp_map
+
+    person = operator()
+    here = np.array([0.4, 0.0, 0.3])
+    for angle in np.linspace(0.0, 0.3, person._path.maxlen):  # turning the book upright, say
+        person._path.append((here, exp_map(np.array([0.0, angle, 0.0]))))
+    assert not person._no_progress()
+    for _ in range(person._path.maxlen):
+        person._path.append((here, np.eye(3)))
+    assert person._no_progress()

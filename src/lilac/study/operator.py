@@ -29,6 +29,7 @@ import numpy as np
 
 from lilac.study.corrections import Candidate, choose, direction
 from lilac.world.experts import ExpertConfig, make_expert
+from lilac.world.rotations import rotvec_between
 from lilac.world.sim import DeskSim
 
 UNDO, REVERSE = "undo that", "no, the other way"
@@ -66,7 +67,9 @@ class OperatorConfig:
     """No progress: the hand moved less than ``stall_distance`` over this many ticks (then the
     operator corrects, or pops a correction that got it stuck)..."""
     stall_distance: float = 0.01
-    """...while the expert wanted it to move (metres)."""
+    """...and turned less than ``stall_angle`` (turning the hand in place is progress too)..."""
+    stall_angle: float = 0.1
+    """...while the expert wanted it to move (metres, radians)."""
     min_motion: float = 0.15
     """a* shorter than this (normalised units) is "hold still": nothing to judge a fit by; a
     correction is done when a* moves less than this along it."""
@@ -150,7 +153,7 @@ class SimulatedOperator:
         self._intent: Candidate | None = None  # the correction on the stack, as the operator meant it
         self._attempts: dict[str, int] = {}  # misunderstandings so far, per meaning
         self._stuck: dict[str, np.ndarray] = {}  # corrections that got the hand stuck, and where
-        self._path: deque[np.ndarray] = deque(maxlen=config.stall_ticks)
+        self._path: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=config.stall_ticks)  # hand poses
         self.fit = 1.0  # how well the current space served the last tick's a*
         self.instruction: str | None = None  # the words that set the task, to say again if lost
         self.tick = 0
@@ -218,7 +221,7 @@ class SimulatedOperator:
     # --- speaking (LILAC) ------------------------------------------------------------------
     def _speak(self, sim: DeskSim, policy, state, want: np.ndarray, bases: np.ndarray) -> list[str]:
         c = self.config
-        self._path.append(sim.tcp_pose()[0])
+        self._path.append(sim.tcp_pose())
         if self._pending and self.tick >= self._pending[0]:
             intent, self._pending = self._pending[1], None
             return self._say(policy, intent)
@@ -231,9 +234,7 @@ class SimulatedOperator:
             self._low_fit = self._done = 0
             return []
         self._low_fit = self._low_fit + 1 if self.fit < c.fit_threshold else 0
-        stalled = len(self._path) == self._path.maxlen and (
-            float(np.linalg.norm(self._path[-1] - self._path[0])) < c.stall_distance
-        )
+        stalled = len(self._path) == self._path.maxlen and self._no_progress()
         if policy.stack:
             # What a person sees of a correction: does the hand still need what it asked for, and
             # is the hand getting anywhere with it? Not how the instruction's space would do.
@@ -242,13 +243,13 @@ class SimulatedOperator:
             self._done = 0 if wanted else self._done + 1
             if self._done >= c.patience_ticks or stalled:
                 if stalled and self._intent is not None:
-                    self._stuck[self._intent.meaning] = self._path[-1]
+                    self._stuck[self._intent.meaning] = self._path[-1][0]
                 self._path.clear()
                 return self._pop(policy)
             return []
         if (self._low_fit >= c.patience_ticks or stalled) and self.spoken < c.max_corrections:
             residual = want if stalled else want - bases @ (bases.T @ want)
-            here = self._path[-1]
+            here = self._path[-1][0]
             tried = frozenset(m for m, at in self._stuck.items() if np.linalg.norm(here - at) < c.stuck_radius)
             candidate = choose(sim, residual, want, policy.action_scale, c.stance_degrees, self.task, tried)
             self._low_fit = 0
@@ -256,6 +257,12 @@ class SimulatedOperator:
             if candidate is not None:
                 self._pending = (self.tick + c.speak_ticks, candidate)
         return []
+
+    def _no_progress(self) -> bool:
+        """Over the last ``stall_ticks`` the hand has neither moved nor turned."""
+        (start, start_rot), (end, end_rot) = self._path[0], self._path[-1]
+        turned = float(np.linalg.norm(rotvec_between(start_rot, end_rot)))
+        return float(np.linalg.norm(end - start)) < self.config.stall_distance and turned < self.config.stall_angle
 
     def _pop(self, policy) -> list[str]:
         """The pop button: back to the instruction's space (the operator keeps one correction at a time)."""
