@@ -292,15 +292,7 @@ class StudyMode:
         if subtask not in SUBTASKS:
             return f"unknown subtask {subtask[:40]!r}; the subtasks are {', '.join(SUBTASKS)}"
         ticks = episode.ticks
-        self._append(
-            "subtask",
-            step=episode.step.index,
-            attempt=episode.attempt,
-            tick=ticks,
-            subtask=subtask,
-            done=message["done"],
-            source="experimenter",
-        )
+        self._log_subtask(episode, ticks, subtask, message["done"], "experimenter")
         episode.subtasks[subtask] = message["done"]
         if message["done"]:
             episode.reached.setdefault(subtask, ticks)
@@ -378,15 +370,19 @@ class StudyMode:
     def _flush(self, episode: RunningEpisode) -> None:
         while episode.pending and self.episode is episode:
             name, done, tick = episode.pending.pop(0)
-            self._append(
-                "subtask",
-                step=episode.step.index,
-                attempt=episode.attempt,
-                tick=tick,
-                subtask=name,
-                done=done,
-                source="world",
-            )
+            self._log_subtask(episode, tick, name, done, "world")
+
+    def _log_subtask(self, episode: RunningEpisode, tick: int, subtask: str, done: bool, source: str) -> None:
+        """A subtask reached (or, scored by hand, taken back) at ``tick``: by the world or the experimenter."""
+        self._append(
+            "subtask",
+            step=episode.step.index,
+            attempt=episode.attempt,
+            tick=tick,
+            subtask=subtask,
+            done=done,
+            source=source,
+        )
 
     def _finish_locked(self, episode: RunningEpisode, reason: str) -> None:
         with self.lock:
