@@ -1,0 +1,1 @@
+"""The phrasing splits' tables (pure data): ``tune`` may be looked at while building, ``test`` never."""
