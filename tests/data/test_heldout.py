@@ -1,8 +1,11 @@
 """The splits, and the rule that keeps the test split clean: tuned word lists hold no test-only words."""
 
+import re
+
 from lilac.data.heldout import SPLITS, act_phrasings, paraphrases, unrelated
 from lilac.data.out_of_scene import out_of_scene
 from lilac.data.utterances import REFERENTS, training_utterances
+from lilac.language.acts import _PATTERNS, CUES
 from lilac.language.gating import EXAMPLES
 from lilac.language.grounding import COLOURS, NON_OBJECT_NOUNS, THING_EXAMPLES
 from lilac.language.keywords import lexicon
@@ -17,6 +20,10 @@ def _allowed() -> set[str]:
     return found | {w[:-1] for w in found if w.endswith("s")}  # lemmas: "fingers" allows "finger"
 
 
+def _regex_words(pattern: str) -> set[str]:
+    return set(words(re.sub(r"\\b|[()|?]", " ", pattern.replace("'?", "'"))))
+
+
 def test_no_tuned_word_list_holds_a_word_only_the_test_split_uses():
     allowed = _allowed()
     synonyms = {w for o in DESK_OBJECTS for s in o.synonyms for w in words(s)}
@@ -26,6 +33,8 @@ def test_no_tuned_word_list_holds_a_word_only_the_test_split_uses():
         ("thing examples", set(THING_EXAMPLES)),
         ("colours", COLOURS),
         ("desk synonyms", synonyms),
+        ("act cues", {w for cues in CUES.values() for cue in cues.values() for w in _regex_words(cue.pattern)}),
+        ("act patterns", {w for body in _PATTERNS.values() for w in _regex_words(body)}),
     ]:
         assert set(table) <= allowed, (name, sorted(set(table) - allowed))
 

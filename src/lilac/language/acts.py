@@ -12,13 +12,22 @@ The paper treats every utterance on its own, so "no, the other way" or "undo tha
 | restart     | pop every correction, back to the instruction                   | "start over"                     |
 | stop        | hold the robot still (z = 0) until the next utterance           | "stop", "freeze"                 |
 
-Two ways in, however the act is phrased: a short list of phrase patterns (exact, instant), then
-a vote of the nearest examples over sentence embeddings of the tune split's act phrasings
-(``lilac.data.heldout``): the utterance is an act when its nearest act example is at least
-``MIN_SIMILARITY`` close and not farther than the best instruction or correction exemplar by more
-than ``-MARGIN``,
-and it names no direction and no scene object ("go back a bit" is a correction). Everything else is
-an instruction or a correction, decided by the kind of the exemplar it is matched to.
+Three ways in, however the act is phrased:
+
+1. a short list of whole-utterance patterns (exact, instant: "undo", "the other way");
+2. cue words anywhere in the utterance (``CUES``, from the training phrasings and the tune split's
+   act phrasings): a strong cue ("undo", "stop", "from the top", "back to the start") decides even
+   beside a direction word ("stop right there"); a weak one ("remove", "wait", "hold on") only when
+   the utterance names no direction; "all" or "everything" with an undo cue is a restart; when
+   cues of several acts are said, the last one counts ("wait, undo that");
+3. a vote of the nearest examples over sentence embeddings of the tune split's act phrasings
+   (``lilac.data.heldout``): the utterance is an act when its nearest act example is at least
+   ``MIN_SIMILARITY`` close and not farther than the best instruction or correction exemplar by
+   more than ``-MARGIN``, and it names no direction ("go back a bit" is a correction).
+
+An utterance that names a scene object is never an act, and one that names a thing not in the scene
+is refused before acts are considered (``retrieval``). Everything else is an instruction or a
+correction, decided by the kind of the exemplar it is matched to.
 """
 
 from __future__ import annotations
@@ -36,7 +45,7 @@ VOTES = 3  # the act is a similarity-weighted vote of the 3 nearest act examples
 
 _PATTERNS = {
     "undo": "|".join([
-        r"undo( that| it| this| the last one)?", r"never ?mind", r"cancel( that)?", r"scratch that",
+        r"undo( that| it| the last one)?", r"never ?mind", r"cancel( that)?", r"scratch that",
         r"forget (that|it)", r"take (that|it) back", r"not that one", r"go back to before", r"pop( it| that)?",
     ]),
     "reverse": "|".join([
@@ -61,6 +70,41 @@ def control_act(text: str) -> str | None:
     return None
 
 
+def _cues(phrases: dict[str, str]) -> dict[str, re.Pattern]:
+    return {act: re.compile(rf"\b({body})\b", re.IGNORECASE) for act, body in phrases.items()}
+
+
+CUES = {
+    "strong": _cues({
+        "undo": r"undo|revert|cancel|never ?mind|scratch that|pop|(that|the|last) correction",
+        "reverse": r"reverse|opposite|invert|(other|wrong) (way|direction)|(flip|switch) (the |that )?direction",
+        "restart": r"restart|reset|(start|begin) (over|again|from)|from (the )?(top|beginning|start|scratch)|original"
+        r"|back to (the )?(start|beginning|instruction)|all (the |of the )?corrections|the corrections",
+        "stop": r"stop|halt|freeze|pause",
+    }),
+    "weak": _cues({
+        "undo": r"forget|ignore|remove|get rid of|take (it|that) back"
+        r"|last one|not that",
+        "reverse": r"turn (that|it) around|backwards? from that",
+        "restart": r"clear|everything",
+        "stop": r"wait|hold (on|still|it|there)|stay (still|there|put)|keep still|don'?t move|hang on",
+    }),
+}  # fmt: skip
+_ALL = re.compile(r"\b(all|everything)\b", re.IGNORECASE)
+
+
+def cue_act(text: str, directed: bool) -> str | None:
+    """The act its cue words say, or None; ``directed``: the utterance names a direction."""
+    for strength in ("strong", "weak"):
+        if strength == "weak" and directed:
+            return None
+        said = [(m.start(), act) for act, cue in CUES[strength].items() for m in cue.finditer(text)]
+        if said:
+            act = max(said)[1]
+            return "restart" if act == "undo" and _ALL.search(text) else act
+    return None
+
+
 class ActClassifier:
     """The embedding path: the nearest of the tune split's act phrasings, when it is near enough."""
 
@@ -77,12 +121,19 @@ class ActClassifier:
         other.acts, other.vectors = self.acts[keep], self.vectors[keep]
         return other
 
-    def classify(self, vector: np.ndarray, best_exemplar: float, grounded: bool) -> tuple[str | None, float]:
+    def classify(
+        self, text: str, vector: np.ndarray, best_exemplar: float, directed: bool, named_objects: bool
+    ) -> tuple[str | None, float]:
         """(act or None, similarity of the nearest act example)."""
+        if named_objects:
+            return None, 0.0
+        cued = cue_act(text, directed)
+        if cued:
+            return cued, 1.0
         sims = self.vectors @ vector
         top = np.argsort(-sims)[:VOTES]
         similarity = float(sims[top[0]])
-        if grounded or similarity < MIN_SIMILARITY or similarity < best_exemplar + MARGIN:
+        if directed or similarity < MIN_SIMILARITY or similarity < best_exemplar + MARGIN:
             return None, similarity
         votes: dict[str, float] = {}
         for i in top:

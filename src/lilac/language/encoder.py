@@ -39,6 +39,8 @@ class SentenceEncoder:
         from transformers import AutoModel, AutoTokenizer
         from transformers.utils import logging as transformers_logging
 
+        from lilac.language.bert import BertForward, supports
+
         # Its "Loading weights" bar is noise on every command (and on stderr of --json ones): loading
         # a 90 MB local model takes a second and has nothing to report.
         transformers_logging.disable_progress_bar()
@@ -53,6 +55,7 @@ class SentenceEncoder:
         except OSError as exc:
             raise EncoderError(f"{self.path}: cannot load the model ({exc})") from None
         self._torch = torch
+        self._forward = BertForward(self._model) if supports(self._model.config) else None
         self.max_tokens = max_tokens
         self.dim = int(self._model.config.hidden_size)
         config = (self.path / "config.json").read_bytes()
@@ -68,7 +71,10 @@ class SentenceEncoder:
             list(texts), padding=True, truncation=True, max_length=self.max_tokens, return_tensors="pt"
         )
         with torch.inference_mode():
-            tokens = self._model(**batch).last_hidden_state
+            if self._forward is not None:
+                tokens = self._forward(batch["input_ids"], batch["attention_mask"])
+            else:
+                tokens = self._model(**batch).last_hidden_state
         mask = batch["attention_mask"].unsqueeze(-1).to(tokens.dtype)
         pooled = (tokens * mask).sum(1) / mask.sum(1).clamp(min=1e-9)
         pooled = torch.nn.functional.normalize(pooled, dim=1)

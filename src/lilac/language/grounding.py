@@ -31,7 +31,7 @@ COLOURS = frozenset("blue red yellow green black white purple orange pink".split
 NON_OBJECT_NOUNS = frozenset(
     """bit touch tad moment way side direction right left front bottom place piece one gripper hand finger
     wrist arm robot tilt twist turn roll bank head slide clockwise counterclockwise anticlockwise correction
-    beginning start instruction please dispose scratch undo reverse halt pause me""".split()
+    beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift""".split()
 )
 # Words for things that are not on the desk, from the tune split's out-of-scene items.
 THING_EXAMPLES = tuple(
@@ -61,6 +61,16 @@ def lemmas(text: str) -> list[str]:
     return [t.lemma_.lower() for t in _nlp()(text)]
 
 
+def _describes_a_scene_object(token, covered: list[bool]) -> bool:
+    """A modifier of a scene term ("the crumpled paper") or a portion of one ("a ball of paper")."""
+    if token.dep_ in ("compound", "amod", "nmod") and covered[token.head.i]:
+        return True
+    return any(
+        child.dep_ == "prep" and child.lower_ == "of" and any(covered[g.i] for g in child.children)
+        for child in token.children
+    )
+
+
 @dataclass(frozen=True)
 class Mention:
     text: str  # as said: "the purple basket" -> "purple basket"
@@ -72,6 +82,9 @@ class Mention:
 class Grounding:
     mentions: list[Mention] = field(default_factory=list)
     unknown: list[str] = field(default_factory=list)  # nouns still to be judged by the encoder
+    # A verb acts on something ("put the paper ...", "open it"): an instruction's shape; a
+    # referential correction names its object after a preposition or alone ("go to the paper").
+    acts_on: bool = False
 
     @property
     def objects(self) -> frozenset[str]:
@@ -158,9 +171,14 @@ class SceneGrounder:
                 and word not in NON_OBJECT_NOUNS
                 and word not in COLOURS
                 and not (token.dep_ == "compound" and token.head.pos_ in ("NOUN", "PROPN"))
+                and not _describes_a_scene_object(token, covered)
             ):
                 modifiers = [t.text.lower() for t in token.children if t.dep_ in ("compound", "amod") and t.i < j]
                 grounding.unknown.append(" ".join(modifiers + [token.text.lower()]))
+        # A verb inside an object's name ("felt tip" parses as "felt" acting on "tip") acts on nothing.
+        grounding.acts_on = any(
+            t.dep_ in ("dobj", "obj") and t.head.pos_ == "VERB" and not covered[t.head.i] for t in doc
+        )
         return grounding
 
     # --- the encoder pass: only for nouns the lexicon does not know ----------------------------

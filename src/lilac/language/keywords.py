@@ -20,9 +20,9 @@ _GROUPS: dict[str, tuple[str, ...]] = {
     "left": ("left",),
     "up": ("up", "higher", "raise", "lift", "above"),
     "down": ("down", "lower", "drop"),
-    "forward": ("forward", "away", "further"),
+    "forward": ("forward", "away"),
     "back": ("back", "towards me", "to me"),
-    "tilt": ("tilt", "angle", "lean", "roll", "pitch", "bank", "point"),
+    "tilt": ("tilt", "tip", "angle", "lean", "roll", "pitch", "bank", "point"),
     "twist": ("twist", "rotate", "turn", "spin"),
     "clockwise": ("clockwise",),
     "counterclockwise": ("counterclockwise", "anticlockwise"),
@@ -30,9 +30,12 @@ _GROUPS: dict[str, tuple[str, ...]] = {
 OPPOSITES = {("right", "left"), ("up", "down"), ("forward", "back"), ("clockwise", "counterclockwise")}
 TRANSLATIONS = frozenset({"right", "left", "up", "down", "forward", "back"})
 _ROTATION = {"tilt", "twist", "clockwise", "counterclockwise"}
+_DIRECTIONS = TRANSLATIONS | {"clockwise", "counterclockwise"}
 _PATTERNS = [
     (key, re.compile(r"\b(" + "|".join(re.escape(w) for w in words) + r")\b")) for key, words in _GROUPS.items()
 ]
+# "further away" is forward, but "a bit further left" is more of left: alone, "further" means forward.
+_ALONE = {"forward": re.compile(r"\bfurther\b")}
 _WARD = re.compile(r"\b(right|left|up|down|back|for)wards?\b")
 
 BONUS = 0.12  # per unit of key-word overlap (Jaccard)
@@ -46,15 +49,19 @@ def normalise(text: str) -> str:
 
 def keys(text: str) -> frozenset[str]:
     low = normalise(text)
-    return frozenset(key for key, pattern in _PATTERNS if pattern.search(low))
+    found = frozenset(key for key, pattern in _PATTERNS if pattern.search(low))
+    if not found & TRANSLATIONS:
+        found |= {key for key, pattern in _ALONE.items() if pattern.search(low)}
+    return found
 
 
 def agreement(a: frozenset[str], b: frozenset[str]) -> float:
     """Bonus for shared key words minus penalties for contradicting ones."""
     score = BONUS * len(a & b) / len(a | b) if a | b else 0.0
-    for x, y in OPPOSITES:
-        if (x in a and y in b) or (y in a and x in b):
-            score -= PENALTY
+    if any((x in a and y in b) or (y in a and x in b) for x, y in OPPOSITES):
+        score -= PENALTY
+    elif a & _DIRECTIONS and b & _DIRECTIONS and not a & b & _DIRECTIONS:
+        score -= PENALTY  # another direction ("tip the hand down" offered "tip to the right")
     if (a & _ROTATION) and (b - _ROTATION) and not (b & _ROTATION) and b & TRANSLATIONS:
         score -= PENALTY  # a rotation asked for, a translation offered
     if (b & _ROTATION) and not (a & _ROTATION) and a & TRANSLATIONS:
@@ -64,4 +71,5 @@ def agreement(a: frozenset[str], b: frozenset[str]) -> float:
 
 def lexicon() -> frozenset[str]:
     """Every word the groups hold (for the no-leak check)."""
-    return frozenset(w for words in _GROUPS.values() for phrase in words for w in phrase.split())
+    groups = [*_GROUPS.values(), ("further",)]
+    return frozenset(w for words in groups for phrase in words for w in phrase.split())

@@ -16,6 +16,7 @@ direction words (``keywords``) and of the scene objects both name (``OBJECT_BONU
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 
@@ -32,6 +33,7 @@ from lilac.language.spelling import Speller, words
 DEFAULT_THRESHOLD = 0.52
 OBJECT_BONUS = 0.15  # per unit of overlap (Jaccard) between the objects utterance and exemplar name
 OBJECT_PENALTY = 0.15  # both name objects, none the same
+SHAPE_PENALTY = 0.2  # both name objects, one with a verb acting on something and the other without
 SUGGESTIONS = 3
 
 
@@ -72,6 +74,13 @@ class Match:
         return asdict(self)
 
 
+def direction_keys(text: str, grounding=None) -> frozenset[str]:
+    """The direction words of an utterance, outside the names of scene objects ("the blue felt tip")."""
+    for mention in grounding.mentions if grounding is not None else ():
+        text = re.sub(rf"\b{re.escape(mention.text)}\b", " ", text, flags=re.IGNORECASE)
+    return keys(text)
+
+
 def object_agreement(mine: frozenset[str], theirs: frozenset[str]) -> float:
     if not mine or not theirs:
         return 0.0
@@ -92,7 +101,6 @@ class ExemplarIndex:
             raise ValueError("an exemplar index needs one embedding per exemplar, and at least one exemplar")
         self.exemplars, self.encoder, self.threshold = list(exemplars), encoder, float(threshold)
         self.embeddings = np.ascontiguousarray(embeddings, dtype=np.float32)
-        self._keys = [keys(e.text) for e in self.exemplars]
         self.acts = ActClassifier(encoder)
         self.grounder = None
         self._objects: list[frozenset[str]] = [frozenset()] * len(self.exemplars)
@@ -115,25 +123,33 @@ class ExemplarIndex:
         if objects:
             self.grounder = SceneGrounder(tuple(objects), self.encoder)
             known |= self.grounder.term_words
-            self._objects = [self.grounder.parse(e.text).objects for e in self.exemplars]
+            parsed = [self.grounder.parse(e.text) for e in self.exemplars]
+            self._objects = [g.objects for g in parsed]
+            self._acts_on = np.array([g.acts_on for g in parsed])
+            self._keys = [direction_keys(e.text, g) for e, g in zip(self.exemplars, parsed, strict=True)]
         else:
             self.grounder, self._objects = None, [frozenset()] * len(self.exemplars)
+            self._acts_on = np.zeros(len(self.exemplars), bool)
+            self._keys = [keys(e.text) for e in self.exemplars]
         self.speller = Speller(known)
 
-    def scores(self, text: str, vector: np.ndarray, objects: frozenset[str]) -> tuple[np.ndarray, np.ndarray]:
-        """(score, cosine) of every exemplar for an utterance and the scene objects it names."""
+    def scores(self, mine: frozenset[str], vector: np.ndarray, grounding=None) -> tuple[np.ndarray, np.ndarray]:
+        """(score, cosine) of every exemplar for an utterance's direction keys and its grounding."""
         cosine = self.embeddings @ vector
-        mine = keys(text)
-        bonus = [
-            agreement(mine, k) + object_agreement(objects, o) for k, o in zip(self._keys, self._objects, strict=True)
-        ]
-        return cosine + np.asarray(bonus, dtype=np.float32), cosine
+        objects = grounding.objects if grounding is not None else frozenset()
+        bonus = np.array(
+            [agreement(mine, k) + object_agreement(objects, o) for k, o in zip(self._keys, self._objects, strict=True)]
+        )
+        if objects:
+            named = np.array([bool(o) for o in self._objects])
+            bonus -= SHAPE_PENALTY * (named & (self._acts_on != grounding.acts_on))
+        return cosine + bonus.astype(np.float32), cosine
 
     def nearest(self, text: str, k: int = SUGGESTIONS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Indices, scores and cosine similarities of the k best exemplars (exact search)."""
         text = self.speller.correct(text)
-        objects = self.grounder.parse(text).objects if self.grounder else frozenset()
-        scores, cosine = self.scores(text, self.encoder.encode_one(text), objects)
+        grounding = self.grounder.parse(text) if self.grounder else None
+        scores, cosine = self.scores(direction_keys(text, grounding), self.encoder.encode_one(text), grounding)
         top = self._top(scores, k)
         return top, scores[top], cosine[top]
 
@@ -162,19 +178,20 @@ class ExemplarIndex:
             self.grounder.remember(pending, vectors[1:])
         else:
             vector = self.encoder.encode_one(corrected)
-        scores, cosine = self.scores(corrected, vector, objects)
+        mine = direction_keys(corrected, grounding)
+        scores, cosine = self.scores(mine, vector, grounding)
         top = self._top(scores, SUGGESTIONS)
         suggestions = [self.exemplars[int(i)].text for i in top]
-        directed = bool(keys(corrected) & TRANSLATIONS) or bool(objects)
-        act, act_similarity = self.acts.classify(vector, float(cosine.max()), grounded=directed)
-        if act:
-            return Match(cleaned, act, None, act_similarity, True, None)
         if grounding is not None:
             missing = self.grounder.judge(grounding).missing
             if missing is not None:
                 reason = self.grounder.refusal(missing)
                 return Match(cleaned, "none", None, float(cosine[top[0]]), False, None, reason=reason)
             objects = grounding.objects
+        directed = bool(mine & TRANSLATIONS)
+        act, act_similarity = self.acts.classify(corrected, vector, float(cosine.max()), directed, bool(objects))
+        if act:
+            return Match(cleaned, act, None, act_similarity, True, None)
         best, score = self.exemplars[int(top[0])], float(scores[top[0]])
         if score < self.threshold:
             return Match(
