@@ -4,6 +4,8 @@ Prints one JSON object. The exemplars are every built-in training phrasing (abou
 the desk's objects; the utterances are the test split (in-scene, acts, out-of-scene, chatter), each
 matched 5 times: the median over all, and the worst utterance's median (the issue's 20 ms bound);
 wall-clock times on a shared machine rise with its load, so the CPU time and the load are printed too.
+The encoder's share is measured alone, with the direct BERT forward (``lilac.language.bert``) and
+with transformers' ``BertModel``, on the same utterances.
 
     .venv/bin/python benchmarks/language_bench.py
 """
@@ -23,6 +25,23 @@ from lilac.data.utterances import training_utterances, true_alpha
 from lilac.language.encoder import CachedEncoder, SentenceEncoder
 from lilac.language.retrieval import Exemplar, ExemplarIndex, meaning_of
 from lilac.world.vocabulary import desk_objects
+
+
+def encoder_forward_ms(encoder: SentenceEncoder, texts: list[str], repeats: int = 3) -> dict:
+    """Median ms to encode one utterance: the direct BERT forward in use, and transformers' own."""
+    direct = encoder._forward
+    out = {}
+    for name, forward in (("direct", direct), ("transformers", None)):
+        encoder._forward = forward
+        times = []
+        for _ in range(repeats):
+            for text in texts:
+                start = time.perf_counter()
+                encoder.encode([text])
+                times.append(time.perf_counter() - start)
+        out[f"encode_ms_median_{name}"] = round(1000 * float(np.median(times)), 2)
+    encoder._forward = direct
+    return out
 
 
 def main() -> None:
@@ -54,6 +73,7 @@ def main() -> None:
                 cpu.append(time.process_time() - start_cpu)
         times = [t for ts in per_text.values() for t in ts]
         worst = max(per_text, key=lambda t: np.median(per_text[t]))
+    forward_ms = encoder_forward_ms(encoder, texts)
     print(
         json.dumps(
             {
@@ -68,6 +88,7 @@ def main() -> None:
                 "utterances": len(texts),
                 "worst_utterance_median_ms": round(1000 * float(np.median(per_text[worst])), 2),
                 "worst_utterance": worst,
+                **forward_ms,
             }
         )
     )

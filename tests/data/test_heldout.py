@@ -17,7 +17,7 @@ def _allowed() -> set[str]:
     texts = [t for t, _ in training_utterances()] + [p.text for p in paraphrases("tune")]
     texts += [t for t, _ in act_phrasings("tune")] + [o.text for o in out_of_scene("tune")] + [t for t, _ in EXAMPLES]
     found = {w for t in texts for w in words(t)}
-    return found | {w[:-1] for w in found if w.endswith("s")}  # lemmas: "fingers" allows "finger"
+    return found | {w[:-1] for w in found if w.endswith("s")} | {w[:-2] for w in found if w.endswith("es")}  # lemmas
 
 
 def _regex_words(pattern: str) -> set[str]:

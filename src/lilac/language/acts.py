@@ -79,8 +79,8 @@ CUES = {
         "undo": r"undo|revert|cancel|never ?mind|scratch that|pop|(that|the|last) correction",
         "reverse": r"reverse|opposite|invert|(other|wrong) (way|direction)|(flip|switch) (the |that )?direction",
         "restart": r"restart|reset|(start|begin) (over|again|from)|from (the )?(top|beginning|start|scratch)|original"
-        r"|back to (the )?(start|beginning|instruction)|all (the |of the )?corrections|the corrections",
-        "stop": r"stop|halt|freeze|pause",
+        r"|back to (the )?(start|beginning|instruction)|all (the |of the )?corrections|the corrections|square one",
+        "stop": r"stop|halt|freeze|pause|hold it (right )?there",
     }),
     "weak": _cues({
         "undo": r"forget|ignore|remove|get rid of|take (it|that) back"

@@ -19,7 +19,7 @@ The scene is an input (a list of ``SceneObject``), never the desk itself.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 
 import numpy as np
@@ -31,7 +31,8 @@ COLOURS = frozenset("blue red yellow green black white purple orange pink".split
 NON_OBJECT_NOUNS = frozenset(
     """bit touch tad moment way side direction right left front bottom place piece one gripper hand finger
     wrist arm robot tilt twist turn roll bank head slide clockwise counterclockwise anticlockwise correction
-    beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift""".split()
+    beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift
+    centimetre inch couple base task plan""".split()
 )
 # Words for things that are not on the desk, from the tune split's out-of-scene items.
 THING_EXAMPLES = tuple(
@@ -40,7 +41,7 @@ THING_EXAMPLES = tuple(
     sandpaper saw wall tape vice nut bolt pencil mouse keyboard laptop documents folder stapler monitor
     phone charger envelope dispenser printer truck bear blocks doll house lego figure horse puzzle
     rabbit towel comb door remote keys hook slippers couch pillow bed tube flask plate beaker solution
-    strawberries roses flowerpot seeds soil rake leaves wheelbarrow""".split()
+    strawberries roses flowerpot seeds soil rake leaves wheelbarrow knife glove""".split()
 )
 SYNONYM_SIMILARITY = 0.75  # encoder cosine above which an unknown noun is taken for a scene term
 THING_VOTES = 3  # nearest example words voting on "is this a thing?"
@@ -76,6 +77,7 @@ class Mention:
     text: str  # as said: "the purple basket" -> "purple basket"
     objects: tuple[str, ...]  # names of the scene objects it fits; empty: not in the scene
     other: bool = False  # "the other cup": the fitting objects except the one in force
+    describes: bool = False  # it only tells another mention apart: "the cup with the marbles"
 
 
 @dataclass
@@ -88,7 +90,9 @@ class Grounding:
 
     @property
     def objects(self) -> frozenset[str]:
-        return frozenset(o for m in self.mentions for o in m.objects)
+        """What it names: "the cup with the marbles" names the cup, the marbles only say which cup."""
+        named = [m for m in self.mentions if not m.describes] or self.mentions
+        return frozenset(o for m in named for o in m.objects)
 
     @property
     def missing(self) -> Mention | None:
@@ -113,6 +117,7 @@ class SceneGrounder:
         # Longest first, so "trash bin" wins over "trash" and "plant pot" over "pot".
         self._terms = sorted(by_term.items(), key=lambda kv: -len(kv[0]))
         self._by_name = {o.name: o for o in self.objects}
+        self._colours = {o.colour for o in self.objects if o.colour}
         self.term_words = frozenset(w for key in by_term for w in key)
         singles = [" ".join(key) for key in by_term]
         self._single_terms = singles
@@ -133,6 +138,7 @@ class SceneGrounder:
         lem = [t.lemma_.lower() for t in doc]
         covered = [False] * len(doc)
         grounding = Grounding()
+        heads: list[int] = []  # each mention's last token
         i = 0
         while i < len(doc):
             hit = next((kv for kv in self._terms if tuple(lem[i : i + len(kv[0])]) == kv[0]), None)
@@ -149,6 +155,7 @@ class SceneGrounder:
                 fits = [n for n in fits if n not in context] or fits
             said = " ".join(([colour] if colour else []) + [doc[j].text for j in range(i, i + len(key))])
             grounding.mentions.append(Mention(said.lower(), tuple(fits), other))
+            heads.append(i + len(key) - 1)
             for j in [*(j for j in before if j == colour_at or lem[j] == "other"), *range(i, i + len(key))]:
                 covered[j] = True
             i += len(key)
@@ -169,23 +176,32 @@ class SceneGrounder:
                 and token.is_alpha
                 and len(word) > 1
                 and word not in NON_OBJECT_NOUNS
-                and word not in COLOURS
+                and (word not in COLOURS or self._colour_names_a_thing(doc, j))
                 and not (token.dep_ == "compound" and token.head.pos_ in ("NOUN", "PROPN"))
                 and not _describes_a_scene_object(token, covered)
             ):
                 modifiers = [t.text.lower() for t in token.children if t.dep_ in ("compound", "amod") and t.i < j]
                 grounding.unknown.append(" ".join(modifiers + [token.text.lower()]))
+        for k, h in enumerate(heads):
+            prep = doc[h].head
+            if prep.pos_ == "ADP" and prep.head.i not in range(h - 3, h + 1) and covered[prep.head.i]:
+                grounding.mentions[k] = replace(grounding.mentions[k], describes=True)
         # A verb inside an object's name ("felt tip" parses as "felt" acting on "tip") acts on nothing.
         grounding.acts_on = any(
             t.dep_ in ("dobj", "obj") and t.head.pos_ == "VERB" and not covered[t.head.i] for t in doc
         )
         return grounding
 
+    def _colour_names_a_thing(self, doc, j: int) -> bool:
+        """ "pick up the orange and ...": a colour no scene object has, used as a noun."""
+        follows_noun = j + 1 < len(doc) and doc[j + 1].pos_ in ("NOUN", "PROPN")
+        return doc[j].pos_ == "NOUN" and not follows_noun and doc[j].lemma_.lower() not in self._colours
+
     # --- the encoder pass: only for nouns the lexicon does not know ----------------------------
     def judge(self, grounding: Grounding, vectors: dict[str, np.ndarray] | None = None) -> Grounding:
         """Decide each unknown noun: not a thing (ignored), a scene object by another name, or missing."""
         for phrase in grounding.unknown:
-            nouns = [w for w in phrase.split() if w not in COLOURS]
+            nouns = [w for w in phrase.split() if w not in COLOURS] or phrase.split()  # "the orange"
             head = nouns[-1]
             vector = (vectors or {}).get(head)
             if vector is None:

@@ -26,7 +26,7 @@ from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS, training_
 from lilac.language import hygiene
 from lilac.language.acts import ActClassifier, act_of, control_act
 from lilac.language.keywords import TRANSLATIONS, agreement, keys, lexicon
-from lilac.language.spelling import Speller, words
+from lilac.language.spelling import Speller, words, zipf
 
 # Chosen with `lilac language eval --split tune` on the default dataset (seed 0): the sweep over the
 # tune split's paraphrases and chatter is in docs/language.md. The test split played no part.
@@ -35,6 +35,7 @@ OBJECT_BONUS = 0.15  # per unit of overlap (Jaccard) between the objects utteran
 OBJECT_PENALTY = 0.15  # both name objects, none the same
 SHAPE_PENALTY = 0.2  # both name objects, one with a verb acting on something and the other without
 SUGGESTIONS = 3
+MIN_ZIPF_KNOWN = 1.0  # wordfreq Zipf: below it an act example's word is taken for a typo
 
 
 def meaning_of(text: str, kind: str) -> str | None:
@@ -119,7 +120,9 @@ class ExemplarIndex:
         known = {w for e in self.exemplars for w in words(e.text)} | {
             w for t, _ in training_utterances() for w in words(t)
         }
-        known |= lexicon() | NON_OBJECT_NOUNS | COLOURS | {w for t, _ in self.acts.examples for w in words(t)}
+        known |= lexicon() | NON_OBJECT_NOUNS | COLOURS
+        # The act examples hold typos on purpose ("udno that"): only their real words are known.
+        known |= {w for t, _ in self.acts.examples for w in words(t) if zipf(w) >= MIN_ZIPF_KNOWN}
         if objects:
             self.grounder = SceneGrounder(tuple(objects), self.encoder)
             known |= self.grounder.term_words
