@@ -2,7 +2,8 @@
 
 Prints one JSON object. The exemplars are every built-in training phrasing (about 150), grounded in
 the desk's objects; the utterances are the test split (in-scene, acts, out-of-scene, chatter), each
-matched 5 times: the median over all, and the worst utterance's median (the issue's 20 ms bound);
+matched 5 times: the median over all, the worst utterance's median, and the worst among those
+understood, which turn into a control space (the issue's 20 ms bound);
 wall-clock times on a shared machine rise with its load, so the CPU time and the load are printed too.
 The encoder's share is measured alone, with the direct BERT forward (``lilac.language.bert``) and
 with transformers' ``BertModel``, on the same utterances.
@@ -63,16 +64,19 @@ def main() -> None:
         texts = [p.text for p in paraphrases("test")] + [t for t, _ in act_phrasings("test")]
         texts += [o.text for o in out_of_scene("test")] + list(unrelated("test"))
         index.match(texts[0])
-        per_text = {text: [] for text in texts}
+        per_text: dict[str, list[float]] = {text: [] for text in texts}
+        accepted: dict[str, bool] = {}
         cpu = []  # CPU seconds (all threads): what the machine's other load cannot inflate
         for _ in range(5):
             for text in texts:
                 start, start_cpu = time.perf_counter(), time.process_time()
-                index.match(text)
+                accepted[text] = index.match(text).accepted
                 per_text[text].append(time.perf_counter() - start)
                 cpu.append(time.process_time() - start_cpu)
         times = [t for ts in per_text.values() for t in ts]
         worst = max(per_text, key=lambda t: np.median(per_text[t]))
+        # Only an understood utterance turns into a control space; a refusal changes nothing.
+        worst_taken = max((t for t in per_text if accepted[t]), key=lambda t: np.median(per_text[t]))
     forward_ms = encoder_forward_ms(encoder, texts)
     print(
         json.dumps(
@@ -88,6 +92,8 @@ def main() -> None:
                 "utterances": len(texts),
                 "worst_utterance_median_ms": round(1000 * float(np.median(per_text[worst])), 2),
                 "worst_utterance": worst,
+                "worst_understood_median_ms": round(1000 * float(np.median(per_text[worst_taken])), 2),
+                "worst_understood": worst_taken,
                 **forward_ms,
             }
         )
