@@ -13,8 +13,7 @@ HZ = 10.0
 @pytest.fixture(scope="module")
 def arm(sim):
     controller = sim.controller
-    controller.forward(HOME_QPOS)
-    jacobian = controller._jacobian()
+    jacobian = controller.jacobian(HOME_QPOS)
     position, _ = controller.forward(HOME_QPOS)
     return position, jacobian, controller.joint_low, controller.joint_high
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import mujoco.rollout
 import numpy as np
 
 from lilac.world.rotations import apply_rotvec, rotvec_between
@@ -52,9 +53,19 @@ def gripper_command(value: float) -> int:
 
 
 class CartesianController:
-    def __init__(self, model: mujoco.MjModel, config: ControllerConfig, limits: SafetyLimits):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        config: ControllerConfig,
+        limits: SafetyLimits,
+        kinematics: mujoco.MjModel | None = None,
+    ):
+        """``kinematics``: a model holding the same arm (e.g. ``scene.build_arm_model()``) on which
+        IK runs; the full ``model`` when not given. The arm alone computes the same poses and
+        Jacobians for a fraction of the cost of updating every body and geom of the desk."""
         self.model, self.config, self.limits = model, config, limits
-        self._scratch = mujoco.MjData(model)
+        self.kinematics = kinematics or model
+        self._scratch = mujoco.MjData(self.kinematics)
         self.qpos_adr = np.array([model.joint(n).qposadr[0] for n in ARM_JOINTS])
         self.dof_adr = np.array([model.joint(n).dofadr[0] for n in ARM_JOINTS])
         self.finger_qpos_adr = np.array([model.joint(n).qposadr[0] for n in FINGER_JOINTS])
@@ -67,8 +78,25 @@ class CartesianController:
         self.site = model.site(TCP_SITE).id
         self._act_slice = _contiguous(self.arm_act)
         self._dof_slice = _contiguous(self.dof_adr)
+        # Preallocated buffers of the per-tick rollout: the substeps' controls, the state before
+        # and after each substep (its layout: time, qpos, qvel, ...).
+        nstate = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self._rollout = mujoco.rollout.Rollout(nthread=0)
+        self._controls = np.zeros((config.substeps, model.nu))
+        self._state0 = np.zeros(nstate)
+        self._states = np.zeros((1, config.substeps, nstate))
+        self._sensordata = np.zeros((1, config.substeps, model.nsensordata))
+        self._qvel_columns = slice(1 + model.nq + self._dof_slice.start, 1 + model.nq + self._dof_slice.stop)
+        kin = self.kinematics
+        self._kin_qpos_adr = np.array([kin.joint(n).qposadr[0] for n in ARM_JOINTS])
+        self._kin_dof_adr = np.array([kin.joint(n).dofadr[0] for n in ARM_JOINTS])
+        self._kin_site = kin.site(TCP_SITE).id
         self._eye7 = np.eye(7)
-        self._jacp, self._jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        self._damping = config.ik_damping**2 * np.eye(6)
+        self._jacp, self._jacr = np.zeros((3, kin.nv)), np.zeros((3, kin.nv))
+        # The last few forward-kinematics results by joint vector: a tick asks for the pose at the
+        # same joints several times (the IK's answer, the previous target).
+        self._poses: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self.joint_low = np.array([model.joint(n).range[0] for n in ARM_JOINTS])
         self.joint_high = np.array([model.joint(n).range[1] for n in ARM_JOINTS])
         self.q_target = HOME_QPOS.copy()
@@ -76,28 +104,45 @@ class CartesianController:
         self.target_pos, self.target_rot = self.forward(self.q_target)
 
     # --- kinematics on the scratch data -----------------------------------------------------
-    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Put the scratch arm at q; the TCP pose there (views into the scratch data)."""
         d = self._scratch
-        d.qpos[self.qpos_adr] = q
-        mujoco.mj_kinematics(self.model, d)
-        return d.site_xpos[self.site].copy(), d.site_xmat[self.site].reshape(3, 3).copy()
+        d.qpos[self._kin_qpos_adr] = q
+        mujoco.mj_kinematics(self.kinematics, d)
+        return d.site_xpos[self._kin_site], d.site_xmat[self._kin_site].reshape(3, 3)
+
+    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The TCP position and rotation matrix at joint angles q (copies)."""
+        key = np.asarray(q, dtype=np.float64).tobytes()
+        pose = self._poses.get(key)
+        if pose is None:
+            pos, rot = self._kinematics(q)
+            pose = self._poses[key] = (pos.copy(), rot.copy())
+            if len(self._poses) > 4:
+                del self._poses[next(iter(self._poses))]
+        return pose[0].copy(), pose[1].copy()
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The TCP's 6x7 Jacobian (linear rows, then angular) at joint angles q."""
+        self._kinematics(q)
+        return self._jacobian()
 
     def _jacobian(self) -> np.ndarray:
+        """The Jacobian at the joints of the last ``_kinematics`` call."""
         d = self._scratch
-        mujoco.mj_comPos(self.model, d)
-        mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, self.site)
-        return np.vstack([self._jacp[:, self.dof_adr], self._jacr[:, self.dof_adr]])
+        mujoco.mj_comPos(self.kinematics, d)
+        mujoco.mj_jacSite(self.kinematics, d, self._jacp, self._jacr, self._kin_site)
+        return np.vstack([self._jacp[:, self._kin_dof_adr], self._jacr[:, self._kin_dof_adr]])
 
     def solve_ik(self, q0: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, float]:
         """Joint angles reaching (pos, rot) from q0, and the remaining position error in metres."""
         q = q0.copy()
-        lam2 = self.config.ik_damping**2 * np.eye(6)
         for _ in range(self.config.ik_iterations):
-            cur_pos, cur_rot = self.forward(q)
+            cur_pos, cur_rot = self._kinematics(q)
             err = np.concatenate([pos - cur_pos, rotvec_between(cur_rot, rot)])
             jac = self._jacobian()
             # One solve gives both the damped step and the damped pseudo-inverse for the null space.
-            sol = np.linalg.solve(jac @ jac.T + lam2, np.column_stack([err, jac]))
+            sol = np.linalg.solve(jac @ jac.T + self._damping, np.column_stack([err, jac]))
             dq = jac.T @ sol[:, 0]
             null = self._eye7 - jac.T @ sol[:, 1:]
             dq += null @ (self.config.nullspace_gain * (HOME_QPOS - q))
@@ -160,24 +205,39 @@ class CartesianController:
         return True
 
     def execute(self, model: mujoco.MjModel, data: mujoco.MjData, q_next: np.ndarray) -> float:
-        """Run one tick of physics towards q_next; returns the peak joint-speed norm (rad/s)."""
-        q_prev = self.q_target
-        moving = self.config.substeps - self.config.settle_substeps
+        """Run one tick of physics towards q_next; returns the peak joint-speed norm (rad/s).
+
+        The substeps' controls are laid out up front and MuJoCo's rollout steps through them in C,
+        so no Python runs between substeps; the physics is the same as stepping one at a time.
+        """
+        q_prev, substeps = self.q_target, self.config.substeps
+        moving = substeps - self.config.settle_substeps
         step = (q_next - q_prev) / moving
-        ctrl = q_prev + self._ff_gain * (step / model.opt.timestep)
         data.ctrl[self.grip_act] = self.grip_target
-        # Views into MjData (the arm's actuators and dofs are contiguous): no copies per substep.
-        arm_ctrl, arm_qvel, peak = data.ctrl[self._act_slice], data.qvel[self._dof_slice], 0.0
-        for i in range(self.config.substeps):
-            if i < moving:
-                ctrl += step
-                arm_ctrl[:] = ctrl
-            else:
-                arm_ctrl[:] = q_next
-            mujoco.mj_step(model, data)
-            peak = max(peak, arm_qvel @ arm_qvel)
+        controls = self._controls
+        controls[:] = data.ctrl
+        arm = controls[:, self._act_slice]
+        # A running sum, added in the same order as ``ctrl += step`` one substep at a time would.
+        arm[0] = q_prev + self._ff_gain * (step / model.opt.timestep) + step
+        arm[1:moving] = step
+        np.add.accumulate(arm[:moving], axis=0, out=arm[:moving])
+        arm[moving:] = q_next
+        mujoco.mj_getState(model, data, self._state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self._rollout.rollout(
+            [model],
+            [data],
+            self._state0[None],
+            controls[None],
+            control_spec=mujoco.mjtState.mjSTATE_CTRL.value,
+            skip_checks=True,
+            nstep=substeps,
+            initial_warmstart=data.qacc_warmstart[None],
+            state=self._states,
+            sensordata=self._sensordata,
+        )
         self.q_target = q_next
-        return float(np.sqrt(peak))
+        arm_qvel = self._states[0, :, self._qvel_columns]
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", arm_qvel, arm_qvel))))
 
     def hold(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
         return self.execute(model, data, self.q_target)

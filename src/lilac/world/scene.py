@@ -73,7 +73,8 @@ def _look_at_quat(pos, target, right_hint) -> np.ndarray:
 GRIPPER_STIFFNESS = 3000.0  # N/m of the gripper servo on the fingers' mean opening
 
 
-def _add_panda(spec):
+def _panda_spec() -> mujoco.MjSpec:
+    """The desk's Panda: the stock model with gravity compensation, a stronger gripper and a wrist camera."""
     folder = panda_model_dir()
     panda = mujoco.MjSpec.from_file(str(folder / "panda.xml"))
     panda.meshdir = str(folder / "assets")
@@ -93,7 +94,11 @@ def _add_panda(spec):
         panda.delete(eq)
     pos, target, fovy = WRIST_CAMERA
     panda.body("hand").add_camera(name="wrist", pos=pos, quat=_look_at_quat(pos, target, (0, 1, 0)), fovy=fovy)
-    spec.frame("robot_mount").attach_body(panda.body("base"), "panda/", "")
+    return panda
+
+
+def _add_panda(spec):
+    spec.frame("robot_mount").attach_body(_panda_spec().body("base"), "panda/", "")
     spec.add_exclude(bodyname1="pedestal", bodyname2="panda/link0")
     spec.add_exclude(bodyname1="pedestal", bodyname2="panda/link1")
     spec.add_exclude(bodyname1="cabinet", bodyname2="drawer")  # the slide joint guides the drawer
@@ -110,6 +115,14 @@ def build_spec() -> mujoco.MjSpec:
     add_objects(spec.worldbody)
     _add_panda(spec)
     return spec
+
+
+def build_arm_model() -> mujoco.MjModel:
+    """The desk's Panda alone on its mount, for kinematics (IK): the same chain as in the desk model,
+    so poses and Jacobians come out bit for bit the same, at a fraction of the cost of the whole desk."""
+    spec = world_spec()
+    spec.frame("robot_mount").attach_body(_panda_spec().body("base"), "panda/", "")
+    return spec.compile()
 
 
 def build_model(fast_render: bool = True) -> mujoco.MjModel:

@@ -19,7 +19,7 @@ from lilac.world.controller import CartesianController, ControllerConfig, grippe
 from lilac.world.objects import MARBLES, neighbour_offset
 from lilac.world.rotations import relative_euler
 from lilac.world.safety import SafetyLimits, validate_action
-from lilac.world.scene import build_model
+from lilac.world.scene import build_arm_model, build_model
 
 # Objects whose xyz enters the state, in this fixed order. Bodies, except: drawer_knob and
 # bookshelf_slot are sites (the knob's grasp point, the slot's centre) and marbles is the
@@ -87,7 +87,9 @@ class DeskSim:
         if self.config.sleep:
             self.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
         self.data = mujoco.MjData(self.model)
-        self.controller = CartesianController(self.model, self.config.controller, self.config.safety)
+        self.controller = CartesianController(
+            self.model, self.config.controller, self.config.safety, kinematics=build_arm_model()
+        )
         self._nominal_body_pos = self.model.body_pos.copy()
         self._finger_ids = {self.model.body(n).id for n in FINGER_BODIES}
         self.tick = 0
