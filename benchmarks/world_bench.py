@@ -1,6 +1,8 @@
 """Speed of the world: one 10 Hz tick (IK + physics) during expert rollouts, reset, and render fps.
 
 Prints one JSON object. Quote medians and ratios: the machine is shared and timings vary +-30%.
+Per task it also splits the tick into planning (safety envelope + IK) and physics (the substeps),
+and counts the contacts MuJoCo holds after each tick, which is what makes a task's tick slow.
 
     .venv/bin/python benchmarks/world_bench.py [--episodes 2]
 """
@@ -31,6 +33,39 @@ def render_fps(sim: DeskSim, frames: int = 60) -> float:
     return round(fps, 1)
 
 
+class TickSplit:
+    """Times the controller's two halves of every tick: ``plan`` (envelope + IK) and ``execute`` (physics)."""
+
+    def __init__(self, sim: DeskSim):
+        self.sim, self.plan, self.physics, self.contacts = sim, [], [], []
+        controller = sim.controller
+        plan, execute = controller.plan, controller.execute
+
+        def timed_plan(*args):
+            start = time.perf_counter()
+            out = plan(*args)
+            self.plan.append(time.perf_counter() - start)
+            return out
+
+        def timed_execute(*args):
+            start = time.perf_counter()
+            out = execute(*args)
+            self.physics.append(time.perf_counter() - start)
+            self.contacts.append(sim.data.ncon)
+            return out
+
+        controller.plan, controller.execute = timed_plan, timed_execute
+
+    def summary(self) -> dict:
+        report = {
+            "plan_ms": round(1000 * float(np.median(self.plan)), 2),
+            "physics_ms": round(1000 * float(np.median(self.physics)), 2),
+            "contacts_mean": round(float(np.mean(self.contacts)), 1),
+        }
+        self.plan, self.physics, self.contacts = [], [], []
+        return report
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2, help="expert episodes per task")
@@ -44,12 +79,13 @@ def main() -> None:
         sim.reset(seed)
     reset_ms = (time.perf_counter() - start) / 5 * 1000
 
-    per_task, every_tick = {}, []
+    split, per_task, split_by_task, every_tick = TickSplit(sim), {}, {}, []
     for task in TASKS:
         ticks = []
         for i in range(args.episodes):
             ticks += run_expert_episode(sim, task, scene_seed(0, task, i)).tick_seconds
         per_task[task] = round(1000 * float(np.median(ticks)), 2)
+        split_by_task[task] = split.summary()
         every_tick += ticks
     report = {
         "build_seconds": round(build_s, 2),
@@ -57,6 +93,7 @@ def main() -> None:
         "tick_ms_median": round(1000 * float(np.median(every_tick)), 2),
         "tick_ms_p90": round(1000 * float(np.percentile(every_tick, 90)), 2),
         "tick_ms_median_by_task": per_task,
+        "tick_split_by_task": split_by_task,
         "realtime_factor": round(0.1 / float(np.median(every_tick)), 1),
         "render_fps_320x240_fast": render_fps(sim),
         "render_fps_320x240_shadows": render_fps(DeskSim(WorldConfig(fast_render=False))),
