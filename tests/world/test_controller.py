@@ -1,5 +1,6 @@
 """The 10 Hz Cartesian controller and the safety envelope around it."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -95,3 +96,15 @@ def test_pushing_into_the_table_does_not_wind_up(sim):
     for _ in range(3):
         sim.step(_act([0.0, 0.0, 0.02, 0.0, 0.0, 0.0]))
     assert sim.tcp_pose()[0][2] > z + 0.03
+
+
+def test_a_tick_runs_all_its_substeps_even_when_mujoco_warns(sim):
+    sim.reset(0)
+    start, dt = sim.data.time, sim.model.opt.timestep
+    # A NaN control makes MuJoCo warn (and zero the control) on every substep; its rollout stops at
+    # the first warning, so the controller must step the rest itself. (DeskSim.step never lets a
+    # NaN through; the controller is driven directly here.)
+    sim.controller.execute(sim.model, sim.data, sim.controller.q_target + np.nan)
+    assert sim.data.warning[mujoco.mjtWarning.mjWARN_BADCTRL].number > 0
+    assert sim.data.time == pytest.approx(start + sim.config.controller.substeps * dt)
+    sim.reset(0)

@@ -209,6 +209,7 @@ class CartesianController:
 
         The substeps' controls are laid out up front and MuJoCo's rollout steps through them in C,
         so no Python runs between substeps; the physics is the same as stepping one at a time.
+        The rollout zeroes ``qfrc_applied`` and ``xfrc_applied``: the desk applies no external forces.
         """
         q_prev, substeps = self.q_target, self.config.substeps
         moving = substeps - self.config.settle_substeps
@@ -237,7 +238,16 @@ class CartesianController:
         )
         self.q_target = q_next
         arm_qvel = self._states[0, :, self._qvel_columns]
-        return float(np.sqrt(np.max(np.einsum("ij,ij->i", arm_qvel, arm_qvel))))
+        peak = float(np.max(np.einsum("ij,ij->i", arm_qvel, arm_qvel)))
+        if any(warning.number for warning in data.warning):
+            # The rollout stops at a MuJoCo warning (it clears their counts first) and repeats the
+            # last state: finish the tick's remaining substeps here, so a tick always runs them all.
+            done = int(round((data.time - self._state0[0]) / model.opt.timestep))
+            for i in range(max(done, 0), substeps):
+                data.ctrl[:] = controls[i]
+                mujoco.mj_step(model, data)
+                peak = max(peak, float(data.qvel[self._dof_slice] @ data.qvel[self._dof_slice]))
+        return float(np.sqrt(peak))
 
     def hold(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
         return self.execute(model, data, self.q_target)
