@@ -139,6 +139,7 @@ class SceneGrounder:
         covered = [False] * len(doc)
         grounding = Grounding()
         heads: list[int] = []  # each mention's last token
+        span = [-1] * len(doc)  # the mention each token belongs to
         i = 0
         while i < len(doc):
             hit = next((kv for kv in self._terms if tuple(lem[i : i + len(kv[0])]) == kv[0]), None)
@@ -156,6 +157,7 @@ class SceneGrounder:
             said = " ".join(([colour] if colour else []) + [doc[j].text for j in range(i, i + len(key))])
             grounding.mentions.append(Mention(said.lower(), tuple(fits), other))
             heads.append(i + len(key) - 1)
+            span[i : i + len(key)] = [len(heads) - 1] * len(key)
             for j in [*(j for j in before if j == colour_at or lem[j] == "other"), *range(i, i + len(key))]:
                 covered[j] = True
             i += len(key)
@@ -188,7 +190,8 @@ class SceneGrounder:
                 grounding.mentions[k] = replace(grounding.mentions[k], describes=True)
         # A verb inside an object's name ("felt tip" parses as "felt" acting on "tip") acts on nothing.
         grounding.acts_on = any(
-            t.dep_ in ("dobj", "obj") and t.head.pos_ == "VERB" and not covered[t.head.i] for t in doc
+            t.dep_ in ("dobj", "obj") and t.head.pos_ == "VERB" and (span[t.i] < 0 or span[t.i] != span[t.head.i])
+            for t in doc
         )
         return grounding
 
