@@ -66,7 +66,7 @@ def test_parameter_counts():
     lilac = sum(p.numel() for p in LatentActionModel(ModelConfig()).parameters())
     assert 180_000 < lilac < 200_000  # the paper: about 188K
     imitation = ImitationPolicy(ModelConfig(kind="imitation"))
-    out, logits = imitation(torch.randn(3, 10, 56), torch.ones(3, 10, dtype=torch.bool), torch.randn(3, 384))
+    out, logits = imitation(torch.randn(3, 10, 56), torch.randn(3, 384))
     assert out.shape == (3, 6) and logits.shape == (3, 3)
 
 
@@ -111,8 +111,8 @@ def test_hand_relative_state_features():
 def test_imitation_pools_the_history_apart_from_language():
     torch.manual_seed(2)
     model = ImitationPolicy(ModelConfig(kind="imitation")).eval()
-    history, valid, language = torch.randn(3, 10, 56), torch.ones(3, 10, dtype=torch.bool), torch.randn(3, 384)
-    action, logits = model(history, valid, language)
-    again = model.decode(model.pool(history, valid), *model.film(language))
+    history, language = torch.randn(3, 10, 56), torch.randn(3, 384)
+    action, logits = model(history, language)
+    again = model.decode(model.pool(history), *model.film(language))
     torch.testing.assert_close(action, again[0])
     torch.testing.assert_close(logits, again[1])

@@ -41,9 +41,11 @@ def test_lilac_overfits_a_tiny_dataset(tiny_dataset, encoder, tmp_path):
     assert summary["val_loss"] < epochs[0]["val_loss"] and summary["best_epoch"] > 0
 
 
-def test_training_is_deterministic_by_seed(tiny_dataset, encoder, tmp_path):
+@pytest.mark.parametrize("kind", ["lilac", "imitation"])
+def test_training_is_deterministic_by_seed(tiny_dataset, encoder, tmp_path, kind):
     for name in ("a", "b"):
-        train(tiny_dataset, tmp_path / name, TrainConfig(epochs=2, val_episodes=2), encoder=encoder, progress=False)
+        config = TrainConfig(model=kind, epochs=2, val_episodes=2)
+        train(tiny_dataset, tmp_path / name, config, encoder=encoder, progress=False)
     assert (tmp_path / "a" / "model.safetensors").read_bytes() == (tmp_path / "b" / "model.safetensors").read_bytes()
 
 
@@ -57,6 +59,8 @@ def test_imitation_and_lila_train(tiny_dataset, encoder, tmp_path):
             progress=False,
         )
         assert summary["model"] == kind and np.isfinite(summary["val_loss"])
+        # Epochs as asked; the batch size left to the model (imitation: the paper's steps in half the epochs).
+        assert (summary["epochs"], summary["batch_size"]) == (2, {"imitation": 256, "lila": 512}[kind])
 
 
 def test_an_existing_run_is_replaced_only_with_force_and_only_once_the_new_one_is_complete(

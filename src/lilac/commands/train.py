@@ -71,7 +71,7 @@ def run_info(args: InfoArgs) -> int:
         "dataset_fingerprint": dataset.get("fingerprint"),
         "labeler": trained.get("labeler"),
         "seed": trained.get("seed"),
-        "epochs": trained.get("epochs"),
+        "epochs": summary.get("epochs", trained.get("epochs")),  # runs before per-model epochs: the config's
         "encoder": config.get("encoder"),
     }
     print(json.dumps(report) if args.json else lines(report, indent=""))

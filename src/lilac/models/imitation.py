@@ -2,7 +2,7 @@
 
 The last ``history`` states (1 s at 10 Hz, the first state repeated at an episode's start) go
 through the same state encoder, get sinusoidal positions, pass a 2-layer pre-norm Transformer,
-are mean-pooled over the valid steps, fused with language by FiLM, and a 2-layer MLP predicts the
+are mean-pooled, fused with language by FiLM, and a 2-layer MLP predicts the
 6-DoF action and the gripper command (none / close / open).
 """
 
@@ -40,17 +40,19 @@ class ImitationPolicy(nn.Module):
         self.film = FiLMGenerator(config.language_dim, m)
         self.head = mlp(m, m, config.action_dim + config.gripper_classes)
 
-    def forward(self, history: torch.Tensor, valid: torch.Tensor, language: torch.Tensor):
-        """history (B, T, S), valid (B, T) bool, language (B, L) -> (action (B, 6), gripper logits (B, 3))."""
-        return self.decode(self.pool(history, valid), *self.film(language))
+    def forward(self, history: torch.Tensor, language: torch.Tensor):
+        """history (B, T, S), language (B, L) -> (action (B, 6), gripper logits (B, 3))."""
+        return self.decode(self.pool(history), *self.film(language))
 
-    def pool(self, history: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        """The language-free part: history (B, T, S) -> the pooled history (B, m)."""
+    def pool(self, history: torch.Tensor) -> torch.Tensor:
+        """The language-free part: history (B, T, S) -> the pooled history (B, m).
+
+        Every step is a real state (an episode's first is repeated, never padded), so attention
+        takes no mask and runs its fast kernel, and the pool is a plain mean.
+        """
         b, t, s = history.shape
         h = self.state_encoder(history.reshape(b * t, s)).reshape(b, t, -1) + self.positions[:t]
-        h = self.transformer(h, src_key_padding_mask=~valid)
-        weights = valid.unsqueeze(-1).to(h.dtype)
-        return (h * weights).sum(1) / weights.sum(1).clamp(min=1.0)
+        return self.transformer(h).mean(1)
 
     def decode(self, pooled: torch.Tensor, gamma: torch.Tensor, beta: torch.Tensor):
         """FiLM the pooled history with language (gamma, beta), then the head: (action, gripper logits)."""

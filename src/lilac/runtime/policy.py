@@ -233,7 +233,7 @@ class Policy(UtteranceStack):
         with torch.inference_mode():
             language = self._language_embedding(self.current).unsqueeze(0)
             h = torch.from_numpy(history).unsqueeze(0)
-            action, logits = self.model(h, torch.ones(1, t, dtype=torch.bool), language)
+            action, logits = self.model(h, language)
         out = action[0].numpy()
         if self._mode == "unit":
             out = out / max(float(np.linalg.norm(out)), 1e-9)

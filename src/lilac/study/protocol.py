@@ -67,8 +67,8 @@ class StudyConfig:
     """Time limit per episode, robot time."""
     seed: int = 0
     """Master seed of the held-out scenes (and of the operators, through them)."""
-    train_epochs: int = 50
-    """Epochs when the study trains its own models."""
+    train_epochs: int | None = None
+    """Epochs when the study trains its own models; None: each model's own (``lilac train``'s default)."""
     workers: int = 0
     """Local worker processes (0: one per core)."""
     videos: int = 3

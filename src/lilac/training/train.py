@@ -1,8 +1,9 @@
 """Train LILAC, LILA or language-conditioned imitation on a dataset, into a self-contained run.
 
-Section 5 of the paper: AdamW (lr 1e-3, weight decay 0.01), batch 512, 50 epochs, model selection
-by validation loss on held-out (language, trajectory) pairs (5 whole episodes by default, never
-seen in training). Deterministic by seed on CPU (same thread count).
+Section 5 of the paper: AdamW (lr 1e-3, weight decay 0.01), batch 512, 50 epochs (imitation: the
+same number of steps in 25 epochs of 256), model selection by validation loss on held-out
+(language, trajectory) pairs (5 whole episodes by default, never seen in training).
+Deterministic by seed on CPU (same thread count).
 """
 
 from __future__ import annotations
@@ -29,8 +30,11 @@ from lilac.training.samples import build_samples, normalise, normaliser, split_e
 class TrainConfig:
     model: Literal["lilac", "lila", "imitation"] = "lilac"
     """Which model."""
-    epochs: int = 50
-    batch_size: int = 512
+    epochs: int | None = None
+    """Passes over the training data; None: the model's own (50 for LILAC and LILA as the paper, 25 for
+    imitation)."""
+    batch_size: int | None = None
+    """Samples per optimiser step; None: the model's own (512 as the paper, 256 for imitation)."""
     lr: float = 1e-3
     weight_decay: float = 0.01
     schedule: Literal["constant", "cosine"] = "constant"
@@ -60,6 +64,19 @@ PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False}
 PRESETS: dict[str, TrainConfig] = {"lilac": TrainConfig(), "paper": replace(TrainConfig(), **PAPER)}
 
 
+# (epochs, batch size) of each model. The latent models train as the paper. An imitation epoch is a
+# Transformer pass over 10 states per sample, about 60x a latent model's: it takes the paper's number
+# of optimiser steps (50 epochs of 512) in half the passes, batches of 256 (per sample only 4% dearer;
+# docs/models.md has the measurements).
+MODEL_SCHEDULE: dict[str, tuple[int, int]] = {"lilac": (50, 512), "lila": (50, 512), "imitation": (25, 256)}
+
+
+def schedule_of(config: TrainConfig) -> tuple[int, int]:
+    """(epochs, batch size) the config trains with: its own, or its model's where it leaves them None."""
+    epochs, batch_size = MODEL_SCHEDULE[config.model]
+    return config.epochs or epochs, config.batch_size or batch_size
+
+
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
     state, (table, utt), alpha, action, correction = batch
     gamma, beta = model.film(table)  # once per distinct utterance, then gathered
@@ -76,7 +93,7 @@ def _imitation_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
     # instructions), and FiLM once per distinct utterance; both are then gathered per sample.
     (history, frame), (table, utt), action, gripper = batch
     gamma, beta = model.film(table)
-    pooled = model.pool(history, torch.ones(history.shape[:2], dtype=torch.bool))
+    pooled = model.pool(history)
     pred, logits = model.decode(pooled[frame], gamma[utt], beta[utt])
     loss = ((pred - action) ** 2).sum(-1).mean() + nn.functional.cross_entropy(logits, gripper)
     return loss, nn.functional.cosine_similarity(pred, action, dim=-1, eps=1e-8)
@@ -102,9 +119,9 @@ def check_config(config: TrainConfig) -> None:
     wrong = [
         problem
         for problem, bad in (
-            ("--epochs must be at least 1", config.epochs < 1),
+            ("--epochs must be at least 1", config.epochs is not None and config.epochs < 1),
             ("--val-episodes must be at least 1 (model selection needs held-out episodes)", config.val_episodes < 1),
-            ("--batch-size must be at least 1", config.batch_size < 1),
+            ("--batch-size must be at least 1", config.batch_size is not None and config.batch_size < 1),
             ("--lr must be a positive number", not config.lr > 0),
             ("--weight-decay must be a number at least 0", not config.weight_decay >= 0),
             ("--latent-dim must be at least 1", config.latent_dim < 1),
@@ -177,7 +194,8 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     model = ImitationPolicy(model_config) if config.model == "imitation" else LatentActionModel(model_config)
     loss_fn = _imitation_loss if config.model == "imitation" else _latent_loss
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-    steps = config.epochs * -(-int(is_train.sum()) // config.batch_size)
+    epochs, batch_size = schedule_of(config)
+    steps = epochs * -(-int(is_train.sum()) // batch_size)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _lr_factor(config.schedule, step, steps))
     train_idx = torch.from_numpy(np.flatnonzero(is_train))
     val_idx = torch.from_numpy(np.flatnonzero(~is_train))
@@ -185,15 +203,15 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     metrics_path = out / "metrics.jsonl"
     metrics_path.write_text("")
     best = {"val_loss": float("inf"), "epoch": -1, "state": None}
-    for epoch in tqdm(range(config.epochs), desc=f"train {config.model}", unit="epoch", disable=not progress):
+    for epoch in tqdm(range(epochs), desc=f"train {config.model}", unit="epoch", disable=not progress):
         model.train()
         order = train_idx[torch.randperm(len(train_idx), generator=generator)]
         if config.model == "imitation":  # a frame's pairs side by side, so a batch pools each frame once
             key = torch.rand(len(frames), generator=generator)[tensors["history"][order, -1]]
             order = order[torch.sort(key, stable=True).indices]
         losses = []
-        for i in range(0, len(order), config.batch_size):
-            loss, _ = loss_fn(model, batch_of(order[i : i + config.batch_size]))
+        for i in range(0, len(order), batch_size):
+            loss, _ = loss_fn(model, batch_of(order[i : i + batch_size]))
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -223,6 +241,8 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     summary = {
         "model": config.model,
         "parameters": int(sum(p.numel() for p in model.parameters())),
+        "epochs": epochs,
+        "batch_size": batch_size,
         "best_epoch": best["epoch"],
         "val_loss": best["val_loss"],
         "val_cosine": best["val_cosine"],
