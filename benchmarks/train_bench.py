@@ -1,14 +1,17 @@
-"""Wall time to train each model for 50 epochs on a dataset (the default one unless given).
+"""Wall time to train each model with its default schedule on a dataset (the default one unless given).
 
-Prints one JSON object. Imitation takes minutes on two cores; leave it out with --models.
+Prints one JSON object: per model the median train_seconds over --repeats runs (each run's too),
+the epochs and batch size used, parameters, best epoch and validation loss (the same every run:
+training is deterministic by seed). Imitation takes a minute or more on two cores.
 
-    .venv/bin/python benchmarks/train_bench.py --data out/data --models lilac lila imitation
+    .venv/bin/python benchmarks/train_bench.py --data out/data --models lilac lila imitation --repeats 2
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import tempfile
 from pathlib import Path
 
@@ -19,12 +22,23 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", default="out/data")
     parser.add_argument("--models", nargs="+", default=["lilac", "lila", "imitation"])
+    parser.add_argument("--repeats", type=int, default=1, help="runs per model (the median is reported)")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
     report = {}
     with tempfile.TemporaryDirectory() as tmp:
         for model in args.models:
-            summary = train(args.data, Path(tmp) / model, TrainConfig(model=model), progress=False)
-            report[model] = {k: summary[k] for k in ("train_seconds", "parameters", "best_epoch", "val_loss")}
+            runs = [
+                train(args.data, Path(tmp) / f"{model}-{i}", TrainConfig(model=model), progress=False)
+                for i in range(args.repeats)
+            ]
+            keys = ("epochs", "batch_size", "parameters", "best_epoch", "val_loss")
+            report[model] = {
+                "train_seconds": statistics.median(r["train_seconds"] for r in runs),
+                "runs_seconds": [r["train_seconds"] for r in runs],
+                **{k: runs[0][k] for k in keys},
+            }
     print(json.dumps(report))
 
 

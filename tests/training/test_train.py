@@ -59,8 +59,10 @@ def test_imitation_and_lila_train(tiny_dataset, encoder, tmp_path):
             progress=False,
         )
         assert summary["model"] == kind and np.isfinite(summary["val_loss"])
-        # Epochs as asked; the batch size left to the model (imitation: the paper's steps in half the epochs).
-        assert (summary["epochs"], summary["batch_size"]) == (2, {"imitation": 256, "lila": 512}[kind])
+        # Epochs as asked; batch size and schedule left to the model (imitation: the paper's steps in a
+        # quarter of the epochs, cosine decay).
+        own = {"imitation": (128, "cosine"), "lila": (512, "constant")}[kind]
+        assert (summary["epochs"], summary["batch_size"], summary["schedule"]) == (2, *own)
 
 
 def test_an_existing_run_is_replaced_only_with_force_and_only_once_the_new_one_is_complete(

@@ -1,7 +1,7 @@
 """Train LILAC, LILA or language-conditioned imitation on a dataset, into a self-contained run.
 
 Section 5 of the paper: AdamW (lr 1e-3, weight decay 0.01), batch 512, 50 epochs (imitation: the
-same number of steps in 25 epochs of 256), model selection by validation loss on held-out
+same number of steps in 13 epochs of 128, cosine decay), model selection by validation loss on held-out
 (language, trajectory) pairs (5 whole episodes by default, never seen in training).
 Deterministic by seed on CPU (same thread count).
 """
@@ -14,7 +14,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import torch
@@ -31,14 +31,15 @@ class TrainConfig:
     model: Literal["lilac", "lila", "imitation"] = "lilac"
     """Which model."""
     epochs: int | None = None
-    """Passes over the training data; None: the model's own (50 for LILAC and LILA as the paper, 25 for
+    """Passes over the training data; None: the model's own (50 for LILAC and LILA as the paper, 13 for
     imitation)."""
     batch_size: int | None = None
-    """Samples per optimiser step; None: the model's own (512 as the paper, 256 for imitation)."""
+    """Samples per optimiser step; None: the model's own (512 as the paper, 128 for imitation)."""
     lr: float = 1e-3
     weight_decay: float = 0.01
-    schedule: Literal["constant", "cosine"] = "constant"
-    """Learning rate over training: constant (the paper), or cosine decay after a 5% linear warm-up."""
+    schedule: Literal["constant", "cosine"] | None = None
+    """Learning rate over training: constant, or cosine decay after a 5% linear warm-up; None: the
+    model's own (constant as the paper; cosine for imitation)."""
     val_episodes: int = 5
     """Episodes held out for validation and model selection."""
     seed: int = 21
@@ -64,17 +65,29 @@ PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False}
 PRESETS: dict[str, TrainConfig] = {"lilac": TrainConfig(), "paper": replace(TrainConfig(), **PAPER)}
 
 
-# (epochs, batch size) of each model. The latent models train as the paper. An imitation epoch is a
-# Transformer pass over 10 states per sample, about 60x a latent model's: it takes the paper's number
-# of optimiser steps (50 epochs of 512) in half the passes, batches of 256 (per sample only 4% dearer;
-# docs/models.md has the measurements).
-MODEL_SCHEDULE: dict[str, tuple[int, int]] = {"lilac": (50, 512), "lila": (50, 512), "imitation": (25, 256)}
+class Schedule(NamedTuple):
+    epochs: int
+    batch_size: int
+    schedule: str  # of the learning rate: constant | cosine
 
 
-def schedule_of(config: TrainConfig) -> tuple[int, int]:
-    """(epochs, batch size) the config trains with: its own, or its model's where it leaves them None."""
-    epochs, batch_size = MODEL_SCHEDULE[config.model]
-    return config.epochs or epochs, config.batch_size or batch_size
+# Each model's own schedule. The latent models train as the paper. An imitation epoch is a
+# Transformer pass over 10 states per sample (4.4 s on one idle core, several times a latent
+# model's): it takes the paper's number of optimiser steps (50 epochs of 512) in a quarter of the
+# passes, batches of 128 (per sample no dearer than 512 on CPU), and the cosine decay smooths its
+# last epochs. Against the paper's schedule (docs/models.md): a lower validation loss, no worse in
+# the study, 3.6x faster.
+MODEL_SCHEDULES: dict[str, Schedule] = {
+    "lilac": Schedule(50, 512, "constant"),
+    "lila": Schedule(50, 512, "constant"),
+    "imitation": Schedule(13, 128, "cosine"),
+}
+
+
+def schedule_of(config: TrainConfig) -> Schedule:
+    """The schedule the config trains with: its own settings, its model's where it leaves them None."""
+    own = MODEL_SCHEDULES[config.model]
+    return Schedule(config.epochs or own.epochs, config.batch_size or own.batch_size, config.schedule or own.schedule)
 
 
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
@@ -193,10 +206,11 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
 
     model = ImitationPolicy(model_config) if config.model == "imitation" else LatentActionModel(model_config)
     loss_fn = _imitation_loss if config.model == "imitation" else _latent_loss
-    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-    epochs, batch_size = schedule_of(config)
+    # fused: one kernel over all parameters per step instead of a loop of small ops (3x faster on CPU)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay, fused=True)
+    epochs, batch_size, schedule = schedule_of(config)
     steps = epochs * -(-int(is_train.sum()) // batch_size)
-    scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _lr_factor(config.schedule, step, steps))
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _lr_factor(schedule, step, steps))
     train_idx = torch.from_numpy(np.flatnonzero(is_train))
     val_idx = torch.from_numpy(np.flatnonzero(~is_train))
     generator = torch.Generator().manual_seed(config.seed)
@@ -243,6 +257,7 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
         "parameters": int(sum(p.numel() for p in model.parameters())),
         "epochs": epochs,
         "batch_size": batch_size,
+        "schedule": schedule,
         "best_epoch": best["epoch"],
         "val_loss": best["val_loss"],
         "val_cosine": best["val_cosine"],
