@@ -1,8 +1,9 @@
 """Train LILAC, LILA or language-conditioned imitation on a dataset, into a self-contained run.
 
-Section 5 of the paper: AdamW (lr 1e-3, weight decay 0.01), batch 512, 50 epochs, model selection
-by validation loss on held-out (language, trajectory) pairs (5 whole episodes by default, never
-seen in training). Deterministic by seed on CPU (same thread count).
+Section 5 of the paper: AdamW (lr 1e-3, weight decay 0.01), batch 512, 50 epochs (imitation: the
+same number of steps in 13 epochs of 128, cosine decay), model selection by validation loss on held-out
+(language, trajectory) pairs (5 whole episodes by default, never seen in training).
+Deterministic by seed on CPU (same thread count).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import torch
@@ -29,12 +30,16 @@ from lilac.training.samples import build_samples, normalise, normaliser, split_e
 class TrainConfig:
     model: Literal["lilac", "lila", "imitation"] = "lilac"
     """Which model."""
-    epochs: int = 50
-    batch_size: int = 512
+    epochs: int | None = None
+    """Passes over the training data; None: the model's own (50 for LILAC and LILA as the paper, 13 for
+    imitation)."""
+    batch_size: int | None = None
+    """Samples per optimiser step; None: the model's own (512 as the paper, 128 for imitation)."""
     lr: float = 1e-3
     weight_decay: float = 0.01
-    schedule: Literal["constant", "cosine"] = "constant"
-    """Learning rate over training: constant (the paper), or cosine decay after a 5% linear warm-up."""
+    schedule: Literal["constant", "cosine"] | None = None
+    """Learning rate over training: constant, or cosine decay after a 5% linear warm-up; None: the
+    model's own (constant as the paper; cosine for imitation)."""
     val_episodes: int = 5
     """Episodes held out for validation and model selection."""
     seed: int = 21
@@ -60,6 +65,31 @@ PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False}
 PRESETS: dict[str, TrainConfig] = {"lilac": TrainConfig(), "paper": replace(TrainConfig(), **PAPER)}
 
 
+class Schedule(NamedTuple):
+    epochs: int
+    batch_size: int
+    schedule: str  # of the learning rate: constant | cosine
+
+
+# Each model's own schedule. The latent models train as the paper. An imitation epoch is a
+# Transformer pass over 10 states per sample (4.4 s on one idle core, several times a latent
+# model's): it takes the paper's number of optimiser steps (50 epochs of 512) in a quarter of the
+# passes, batches of 128 (per sample no dearer than 512 on CPU), and the cosine decay smooths its
+# last epochs. Against the paper's schedule (docs/models.md): a lower validation loss, no worse in
+# the study, 3.6x faster.
+MODEL_SCHEDULES: dict[str, Schedule] = {
+    "lilac": Schedule(50, 512, "constant"),
+    "lila": Schedule(50, 512, "constant"),
+    "imitation": Schedule(13, 128, "cosine"),
+}
+
+
+def schedule_of(config: TrainConfig) -> Schedule:
+    """The schedule the config trains with: its own settings, its model's where it leaves them None."""
+    own = MODEL_SCHEDULES[config.model]
+    return Schedule(config.epochs or own.epochs, config.batch_size or own.batch_size, config.schedule or own.schedule)
+
+
 def _latent_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
     state, (table, utt), alpha, action, correction = batch
     gamma, beta = model.film(table)  # once per distinct utterance, then gathered
@@ -76,7 +106,7 @@ def _imitation_loss(model, batch) -> tuple[torch.Tensor, torch.Tensor]:
     # instructions), and FiLM once per distinct utterance; both are then gathered per sample.
     (history, frame), (table, utt), action, gripper = batch
     gamma, beta = model.film(table)
-    pooled = model.pool(history, torch.ones(history.shape[:2], dtype=torch.bool))
+    pooled = model.pool(history)
     pred, logits = model.decode(pooled[frame], gamma[utt], beta[utt])
     loss = ((pred - action) ** 2).sum(-1).mean() + nn.functional.cross_entropy(logits, gripper)
     return loss, nn.functional.cosine_similarity(pred, action, dim=-1, eps=1e-8)
@@ -102,9 +132,9 @@ def check_config(config: TrainConfig) -> None:
     wrong = [
         problem
         for problem, bad in (
-            ("--epochs must be at least 1", config.epochs < 1),
+            ("--epochs must be at least 1", config.epochs is not None and config.epochs < 1),
             ("--val-episodes must be at least 1 (model selection needs held-out episodes)", config.val_episodes < 1),
-            ("--batch-size must be at least 1", config.batch_size < 1),
+            ("--batch-size must be at least 1", config.batch_size is not None and config.batch_size < 1),
             ("--lr must be a positive number", not config.lr > 0),
             ("--weight-decay must be a number at least 0", not config.weight_decay >= 0),
             ("--latent-dim must be at least 1", config.latent_dim < 1),
@@ -176,24 +206,26 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
 
     model = ImitationPolicy(model_config) if config.model == "imitation" else LatentActionModel(model_config)
     loss_fn = _imitation_loss if config.model == "imitation" else _latent_loss
-    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-    steps = config.epochs * -(-int(is_train.sum()) // config.batch_size)
-    scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _lr_factor(config.schedule, step, steps))
+    # fused: one kernel over all parameters per step instead of a loop of small ops (3x faster on CPU)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay, fused=True)
+    epochs, batch_size, schedule = schedule_of(config)
+    steps = epochs * -(-int(is_train.sum()) // batch_size)
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _lr_factor(schedule, step, steps))
     train_idx = torch.from_numpy(np.flatnonzero(is_train))
     val_idx = torch.from_numpy(np.flatnonzero(~is_train))
     generator = torch.Generator().manual_seed(config.seed)
     metrics_path = out / "metrics.jsonl"
     metrics_path.write_text("")
     best = {"val_loss": float("inf"), "epoch": -1, "state": None}
-    for epoch in tqdm(range(config.epochs), desc=f"train {config.model}", unit="epoch", disable=not progress):
+    for epoch in tqdm(range(epochs), desc=f"train {config.model}", unit="epoch", disable=not progress):
         model.train()
         order = train_idx[torch.randperm(len(train_idx), generator=generator)]
         if config.model == "imitation":  # a frame's pairs side by side, so a batch pools each frame once
             key = torch.rand(len(frames), generator=generator)[tensors["history"][order, -1]]
             order = order[torch.sort(key, stable=True).indices]
         losses = []
-        for i in range(0, len(order), config.batch_size):
-            loss, _ = loss_fn(model, batch_of(order[i : i + config.batch_size]))
+        for i in range(0, len(order), batch_size):
+            loss, _ = loss_fn(model, batch_of(order[i : i + batch_size]))
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -223,6 +255,9 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     summary = {
         "model": config.model,
         "parameters": int(sum(p.numel() for p in model.parameters())),
+        "epochs": epochs,
+        "batch_size": batch_size,
+        "schedule": schedule,
         "best_epoch": best["epoch"],
         "val_loss": best["val_loss"],
         "val_cosine": best["val_cosine"],
