@@ -57,3 +57,53 @@ def test_directions_in_the_persons_frame():
     assert yaw_of_view((1.35, 0.1, 1.3), (0.55, 0.0, 0.05)) == pytest.approx(180 + 7.1, abs=0.2)
     with pytest.raises(ValueError, match="finite"):
         to_robot("right", float("nan"))
+
+
+def test_act_cues_decide_beside_a_direction_and_weak_ones_only_alone(grounded):
+    assert grounded.match("stop right there").act == "stop"  # a strong cue beside "right"
+    assert grounded.match("please undo the last correction").act == "undo"
+    assert grounded.match("cancel all the corrections").act == "restart"  # undo + "all"
+    assert grounded.match("wait, undo that").act == "undo"  # the last cue said counts
+    assert grounded.match("remove that one").act == "undo"  # a weak cue, alone
+    m = grounded.match("wait, go left")  # a weak cue beside a direction: the direction wins
+    assert m.act == "correction" and m.meaning == "left"
+
+
+def test_a_thing_not_on_the_desk_is_refused_before_acts_are_considered(grounded):
+    m = grounded.match("grab the hammer")
+    assert not m.accepted and m.act == "none" and "hammer" in m.reason
+    m = grounded.match("pick up the orange and put it in the bin")  # a colour no object has, as a noun
+    assert not m.accepted and "orange" in m.reason
+
+
+def test_direction_words_inside_object_names_do_not_count(grounded):
+    from lilac.language.keywords import keys
+    from lilac.language.retrieval import direction_keys
+
+    text = "head for the blue felt tip"
+    assert "tilt" in keys(text) and not direction_keys(text, grounded.grounder.parse(text))
+    assert grounded.match(text).meaning == "blue marker"
+    assert keys("a bit further left") == {"left"} and keys("further away") == {"forward"}
+
+
+def test_a_verb_acting_on_an_object_is_an_instructions_shape(grounded):
+    parse = grounded.grounder.parse
+    assert parse("put the paper in the bin").acts_on and not parse("go to the paper").acts_on
+    assert parse("could you bin that scrap of paper").acts_on  # a verb naming one object, acting on another
+    assert not parse("head for the blue felt tip").acts_on  # "felt" acting on "tip" is one name
+    for text, meaning in [
+        ("move over to the knob", "knob"),
+        ("go above the bin", "bin"),
+        ("the red book please", "book"),
+    ]:
+        m = grounded.match(text)
+        assert m.kind == "referential" and m.meaning == meaning, text
+    assert grounded.match("could you bin that scrap of paper").meaning == "clean-trash"
+
+
+def test_descriptions_and_portions_of_desk_objects_are_not_refused(grounded):
+    described = grounded.grounder.parse("the cup with the marbles")
+    assert [m.describes for m in described.mentions] == [False, True]
+    assert described.objects == {"yellow_cup", "green_cup"}  # the marbles only say which
+    m = grounded.match("throw the crumpled ball of paper in the bin")
+    assert m.accepted and m.meaning == "clean-trash"

@@ -186,7 +186,7 @@ class SceneGrounder:
                 grounding.unknown.append(" ".join(modifiers + [token.text.lower()]))
         for k, h in enumerate(heads):
             prep = doc[h].head
-            if prep.pos_ == "ADP" and prep.head.i not in range(h - 3, h + 1) and covered[prep.head.i]:
+            if prep.pos_ == "ADP" and span[prep.head.i] not in (-1, k):
                 grounding.mentions[k] = replace(grounding.mentions[k], describes=True)
         # A verb inside an object's name ("felt tip" parses as "felt" acting on "tip") acts on nothing.
         grounding.acts_on = any(
