@@ -13,8 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from lilac.data.heldout import _check
-from lilac.data.splits import test, tune
+from lilac.data.heldout import _TABLES, _check
 
 
 @dataclass(frozen=True)
@@ -30,9 +29,7 @@ def _rows(setting: str, rows: tuple[tuple[str, str, str], ...]) -> tuple[OutOfSc
     return tuple(OutOfScene(text, kinds[k], setting, tuple(absent.split("|"))) for k, text, absent in rows)
 
 
-_SETS = {"tune": tune.OUT_OF_SCENE, "test": test.OUT_OF_SCENE}  # (i|c, text, absent words separated by |)
-
-
 def out_of_scene(split: str) -> tuple[OutOfScene, ...]:
     """Every out-of-scene item of a split."""
-    return tuple(item for setting, rows in _SETS[_check(split)].items() for item in _rows(setting, rows))
+    rows_by_setting = _TABLES[_check(split)].OUT_OF_SCENE  # (i|c, text, absent words separated by |)
+    return tuple(item for setting, rows in rows_by_setting.items() for item in _rows(setting, rows))

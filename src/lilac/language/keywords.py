@@ -31,11 +31,16 @@ OPPOSITES = {("right", "left"), ("up", "down"), ("forward", "back"), ("clockwise
 TRANSLATIONS = frozenset({"right", "left", "up", "down", "forward", "back"})
 _ROTATION = {"tilt", "twist", "clockwise", "counterclockwise"}
 _DIRECTIONS = TRANSLATIONS | {"clockwise", "counterclockwise"}
-_PATTERNS = [
-    (key, re.compile(r"\b(" + "|".join(re.escape(w) for w in words) + r")\b")) for key, words in _GROUPS.items()
-]
+
+
+def _compiled(groups: dict[str, tuple[str, ...]]) -> list[tuple[str, re.Pattern]]:
+    return [(key, re.compile(r"\b(" + "|".join(re.escape(w) for w in words) + r")\b")) for key, words in groups.items()]
+
+
 # "further away" is forward, but "a bit further left" is more of left: alone, "further" means forward.
-_ALONE = {"forward": re.compile(r"\bfurther\b")}
+_ALONE_GROUPS: dict[str, tuple[str, ...]] = {"forward": ("further",)}
+_PATTERNS = _compiled(_GROUPS)
+_ALONE = _compiled(_ALONE_GROUPS)
 _WARD = re.compile(r"\b(right|left|up|down|back|for)wards?\b")
 
 BONUS = 0.12  # per unit of key-word overlap (Jaccard)
@@ -51,7 +56,7 @@ def keys(text: str) -> frozenset[str]:
     low = normalise(text)
     found = frozenset(key for key, pattern in _PATTERNS if pattern.search(low))
     if not found & TRANSLATIONS:
-        found |= {key for key, pattern in _ALONE.items() if pattern.search(low)}
+        found |= {key for key, pattern in _ALONE if pattern.search(low)}
     return found
 
 
@@ -71,5 +76,5 @@ def agreement(a: frozenset[str], b: frozenset[str]) -> float:
 
 def lexicon() -> frozenset[str]:
     """Every word the groups hold (for the no-leak check)."""
-    groups = [*_GROUPS.values(), ("further",)]
+    groups = [*_GROUPS.values(), *_ALONE_GROUPS.values()]
     return frozenset(w for words in groups for phrase in words for w in phrase.split())

@@ -129,10 +129,12 @@ class ExemplarIndex:
             parsed = [self.grounder.parse(e.text) for e in self.exemplars]
             self._objects = [g.objects for g in parsed]
             self._acts_on = np.array([g.acts_on for g in parsed])
+            self._names_objects = np.array([bool(o) for o in self._objects])
             self._keys = [direction_keys(e.text, g) for e, g in zip(self.exemplars, parsed, strict=True)]
         else:
             self.grounder, self._objects = None, [frozenset()] * len(self.exemplars)
             self._acts_on = np.zeros(len(self.exemplars), bool)
+            self._names_objects = np.zeros(len(self.exemplars), bool)
             self._keys = [keys(e.text) for e in self.exemplars]
         self.speller = Speller(known)
 
@@ -144,8 +146,7 @@ class ExemplarIndex:
             [agreement(mine, k) + object_agreement(objects, o) for k, o in zip(self._keys, self._objects, strict=True)]
         )
         if objects:
-            named = np.array([bool(o) for o in self._objects])
-            bonus -= SHAPE_PENALTY * (named & (self._acts_on != grounding.acts_on))
+            bonus -= SHAPE_PENALTY * (self._names_objects & (self._acts_on != grounding.acts_on))
         return cosine + bonus.astype(np.float32), cosine
 
     def nearest(self, text: str, k: int = SUGGESTIONS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -173,7 +174,6 @@ class ExemplarIndex:
             return Match(cleaned, act, None, 1.0, True, None)
         in_force = frozenset(context.objects) if context is not None else frozenset()
         grounding = self.grounder.parse(corrected, in_force) if self.grounder else None
-        objects = grounding.objects if grounding else frozenset()
         pending = self.grounder.pending_words(grounding) if grounding else []
         if pending and hasattr(self.encoder, "encode_new"):  # one forward pass for the sentence and its new nouns
             vectors = self.encoder.encode_new([corrected, *pending])
@@ -190,7 +190,7 @@ class ExemplarIndex:
             if missing is not None:
                 reason = self.grounder.refusal(missing)
                 return Match(cleaned, "none", None, float(cosine[top[0]]), False, None, reason=reason)
-            objects = grounding.objects
+        objects = grounding.objects if grounding is not None else frozenset()  # judged: synonyms included
         directed = bool(mine & TRANSLATIONS)
         act, act_similarity = self.acts.classify(corrected, vector, float(cosine.max()), directed, bool(objects))
         if act:
