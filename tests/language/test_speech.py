@@ -96,8 +96,9 @@ def test_the_speech_set_is_planned_from_the_split_written_once_and_evaluated(tmp
     planned = testset.plan("test", seed=3, spoken_as=desk_index.speller.correct)
     assert planned == testset.plan("test", seed=3, spoken_as=desk_index.speller.correct)
     assert {p.group for p in planned} == {"in-scene", "act", "chatter", "out-of-scene"}
-    typo = next(p for p in planned if "teh" in p.text.split())
-    assert "teh" not in typo.spoken.split()  # people say words, not typos
+    correct = desk_index.speller.correct
+    typo = next(p for p in planned if correct(p.text) != p.text)
+    assert typo.spoken == correct(typo.text)  # people say words, not typos
     assert len({p.rendition.voice for p in planned}) > 3 and len({p.rendition.snr_db for p in planned}) == 3
     contexts = [p for p in planned if p.context]
     chosen = [planned[0], contexts[0], next(p for p in planned if p.group == "chatter")]

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from lilac.data.heldout import _TABLES, _check
+from lilac.data.heldout import tables
 
 
 @dataclass(frozen=True)
@@ -31,5 +31,9 @@ def _rows(setting: str, rows: tuple[tuple[str, str, str], ...]) -> tuple[OutOfSc
 
 def out_of_scene(split: str) -> tuple[OutOfScene, ...]:
     """Every out-of-scene item of a split."""
-    rows_by_setting = _TABLES[_check(split)].OUT_OF_SCENE  # (i|c, text, absent words separated by |)
-    return tuple(item for setting, rows in rows_by_setting.items() for item in _rows(setting, rows))
+    return tuple(
+        item
+        for module in tables(split)
+        for setting, rows in module.OUT_OF_SCENE.items()  # (i|c, text, absent words separated by |)
+        for item in _rows(setting, rows)
+    )

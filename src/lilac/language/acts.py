@@ -36,7 +36,7 @@ import re
 
 import numpy as np
 
-from lilac.data.heldout import ACT_NAMES, act_phrasings
+from lilac.data.heldout import ACT_NAMES, act_phrasings, source_of
 
 ACTS = ("instruction", "correction", *ACT_NAMES)
 MIN_SIMILARITY = 0.45  # chosen on the tune split, leave-one-out (docs/language.md)
@@ -113,9 +113,9 @@ class ActClassifier:
         self.acts = np.array([act for _, act in self.examples])
         self.vectors = encoder.encode([text for text, _ in self.examples])
 
-    def without(self, text: str) -> ActClassifier:
-        """The same classifier without one example (leave-one-out scoring of the tune split)."""
-        keep = [i for i, (t, _) in enumerate(self.examples) if t != text]
+    def without(self, source: str | None) -> ActClassifier:
+        """The same classifier without one tune writer's examples (scoring the tune split writer by writer)."""
+        keep = [i for i, (t, _) in enumerate(self.examples) if source is None or source_of(t) != source]
         other = object.__new__(ActClassifier)
         other.examples = tuple(self.examples[i] for i in keep)
         other.acts, other.vectors = self.acts[keep], self.vectors[keep]

@@ -2,16 +2,19 @@
 
 For a split (``tune`` or ``test``, ``lilac.data.heldout``): in-scene retrieval (the paraphrase
 reaches an exemplar of its meaning; "the other cup" is said after its context), alpha accuracy,
-dialogue acts (leave-one-out: an act phrasing is never its own example), false accepts on chatter and
-on the out-of-scene set (and whether each refusal names the missing thing), and the sweep: the same
-numbers at other thresholds.
+dialogue acts, false accepts on chatter and on the out-of-scene set (and whether each refusal names
+the missing thing), and the sweep: the same numbers at other thresholds.
+
+The tune split is retrieval's support and the act classifier's examples, so each of its items is
+scored *leaving its writer out*: with the other writers' support and examples only, as a new
+person's words are (``ExemplarIndex.leaving_out``, ``ActClassifier.without``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from lilac.data.heldout import act_phrasings, paraphrases, unrelated
+from lilac.data.heldout import act_phrasings, paraphrases, source_of, unrelated
 from lilac.data.out_of_scene import out_of_scene
 from lilac.data.utterances import true_alpha
 from lilac.language.retrieval import ExemplarIndex, Match
@@ -32,13 +35,14 @@ def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
     try:
         in_scene = []
         for p in paraphrases(split):
-            context = index.match(p.context) if p.context else None
-            m = index.match(p.text, context)
+            with index.leaving_out(p.source):
+                context = index.match(p.context) if p.context else None
+                m = index.match(p.text, context)
             in_scene.append((p, index.resolve_other(m, context) if context else m))
         return {
             "in_scene": in_scene,
             "acts": [(text, act, _left_out(index, text)) for text, act in act_phrasings(split)],
-            "unrelated": [(text, index.match(text)) for text in unrelated(split)],
+            "unrelated": [(text, _left_out(index, text)) for text in unrelated(split)],
             "out_of_scene": [(item, index.match(item.text)) for item in out_of_scene(split)],
         }
     finally:
@@ -46,10 +50,12 @@ def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
 
 
 def _left_out(index: ExemplarIndex, text: str) -> Match:
-    """Match an act phrasing with itself removed from the act examples (leave-one-out)."""
-    full, index.acts = index.acts, index.acts.without(text)
+    """Match a tune act phrasing or chatter sentence with its writer's examples and support left out."""
+    source = source_of(text)
+    full, index.acts = index.acts, index.acts.without(source)
     try:
-        return index.match(text)
+        with index.leaving_out(source):
+            return index.match(text)
     finally:
         index.acts = full
 

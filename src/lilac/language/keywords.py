@@ -42,14 +42,17 @@ _ALONE_GROUPS: dict[str, tuple[str, ...]] = {"forward": ("further",)}
 _PATTERNS = _compiled(_GROUPS)
 _ALONE = _compiled(_ALONE_GROUPS)
 _WARD = re.compile(r"\b(right|left|up|down|back|for)wards?\b")
+_COUNTER = re.compile(r"\b(counter|anti)[\s-]?clockwise\b")
 
 BONUS = 0.12  # per unit of key-word overlap (Jaccard)
 PENALTY = 0.15  # per contradiction
 
 
 def normalise(text: str) -> str:
-    """English direction morphology: "rightwards", "upward", "backwards" -> "right", "up", "back"."""
-    return _WARD.sub(lambda m: "forward" if m.group(1) == "for" else m.group(1), text.lower())
+    """English direction morphology: "rightwards", "upward", "backwards" -> "right", "up", "back";
+    "counter clockwise", "anti-clockwise" -> "counterclockwise" (not clockwise)."""
+    low = _COUNTER.sub("counterclockwise", text.lower())
+    return _WARD.sub(lambda m: "forward" if m.group(1) == "for" else m.group(1), low)
 
 
 def keys(text: str) -> frozenset[str]:

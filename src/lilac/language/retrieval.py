@@ -9,6 +9,9 @@ Unlike the original, an utterance is refused, the control space unchanged and th
    ``grounding``), given the scene's objects (``objects``; without them nothing is grounded);
 3. when its best score is below ``threshold`` (the three closest phrasings are suggested).
 
+An exemplar is scored by its own phrasing and by the tune split's paraphrases that stand for it
+(``support``: other people's words for the same meaning).
+
 Typos are fixed first (``spelling``); dialogue acts are recognised by pattern or by their nearest
 act examples (``acts``). The score of an exemplar is its cosine similarity plus the agreement of
 direction words (``keywords``) and of the scene objects both name (``OBJECT_BONUS``/``PENALTY``).
@@ -17,7 +20,8 @@ direction words (``keywords``) and of the scene objects both name (``OBJECT_BONU
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -27,6 +31,7 @@ from lilac.language import hygiene
 from lilac.language.acts import ActClassifier, act_of, control_act
 from lilac.language.keywords import TRANSLATIONS, agreement, keys, lexicon
 from lilac.language.spelling import Speller, words, zipf
+from lilac.language.support import best_per_exemplar, stand_ins, tune_support
 
 # Chosen with `lilac language eval --split tune` on the default dataset (seed 0): the sweep over the
 # tune split's paraphrases and chatter is in docs/language.md. The test split played no part.
@@ -97,21 +102,32 @@ class ExemplarIndex:
         encoder,
         threshold: float = DEFAULT_THRESHOLD,
         objects: Sequence | None = None,
+        support: Sequence | None = None,
     ):
+        """``support``: labelled ``Paraphrase``s that stand for exemplars (None: the tune split's; () none)."""
         if len(exemplars) != len(embeddings) or not exemplars:
             raise ValueError("an exemplar index needs one embedding per exemplar, and at least one exemplar")
         self.exemplars, self.encoder, self.threshold = list(exemplars), encoder, float(threshold)
         self.embeddings = np.ascontiguousarray(embeddings, dtype=np.float32)
         self.acts = ActClassifier(encoder)
+        self.support = tuple(tune_support() if support is None else support)
+        self._support_vectors = (
+            encoder.encode([p.text for p in self.support]) if self.support else np.zeros((0, self.embeddings.shape[1]))
+        )
+        self._left_out: str | None = None
         self.grounder = None
-        self._objects: list[frozenset[str]] = [frozenset()] * len(self.exemplars)
         self.set_scene(objects)
 
     @classmethod
     def build(
-        cls, exemplars: list[Exemplar], encoder, threshold: float = DEFAULT_THRESHOLD, objects: Sequence | None = None
+        cls,
+        exemplars: list[Exemplar],
+        encoder,
+        threshold: float = DEFAULT_THRESHOLD,
+        objects: Sequence | None = None,
+        support: Sequence | None = None,
     ) -> ExemplarIndex:
-        return cls(exemplars, encoder.encode([e.text for e in exemplars]), encoder, threshold, objects)
+        return cls(exemplars, encoder.encode([e.text for e in exemplars]), encoder, threshold, objects, support)
 
     def set_scene(self, objects: Sequence | None) -> None:
         """Ground words in these scene objects (``SceneObject``s; None: no grounding, no refusals by scene)."""
@@ -123,31 +139,62 @@ class ExemplarIndex:
         known |= lexicon() | NON_OBJECT_NOUNS | COLOURS
         # The act examples hold typos on purpose ("udno that"): only their real words are known.
         known |= {w for t, _ in self.acts.examples for w in words(t) if zipf(w) >= MIN_ZIPF_KNOWN}
-        if objects:
-            self.grounder = SceneGrounder(tuple(objects), self.encoder)
+        self.grounder = SceneGrounder(tuple(objects), self.encoder) if objects else None
+        if self.grounder:
             known |= self.grounder.term_words
-            parsed = [self.grounder.parse(e.text) for e in self.exemplars]
-            self._objects = [g.objects for g in parsed]
-            self._acts_on = np.array([g.acts_on for g in parsed])
-            self._names_objects = np.array([bool(o) for o in self._objects])
-            self._keys = [direction_keys(e.text, g) for e, g in zip(self.exemplars, parsed, strict=True)]
-        else:
-            self.grounder, self._objects = None, [frozenset()] * len(self.exemplars)
-            self._acts_on = np.zeros(len(self.exemplars), bool)
-            self._names_objects = np.zeros(len(self.exemplars), bool)
-            self._keys = [keys(e.text) for e in self.exemplars]
         self.speller = Speller(known)
+        # The support's typos are read as an utterance's would be ("bakc up" is back, not up).
+        texts = [e.text for e in self.exemplars] + [self.speller.correct(p.text) for p in self.support]
+        parsed = [self.grounder.parse(t) for t in texts] if self.grounder else [None] * len(texts)
+        targets = stand_ins(self.support, self._support_vectors, self.exemplars, self.embeddings)
+        n = len(self.exemplars)
+        # An entry is an exemplar or a paraphrase standing for one; a paraphrase naming what the
+        # scene lacks stands for nothing here.
+        entries = list(range(n)) + [
+            n + j
+            for j, g in enumerate(parsed[n:])
+            if targets[j] >= 0 and (g is None or self.grounder.judge(g).missing is None)
+        ]
+        self._target = np.array([i if i < n else targets[i - n] for i in entries], dtype=np.int64)
+        self._source = np.array([None if i < n else self.support[i - n].source for i in entries], dtype=object)
+        self._vectors = np.ascontiguousarray(
+            np.vstack([self.embeddings, self._support_vectors])[entries], dtype=np.float32
+        )
+        objects_of = [g.objects if g is not None else frozenset() for g in parsed]
+        self._objects = objects_of[:n]  # the exemplars' own (for "the other cup")
+        features = [
+            (direction_keys(texts[i], parsed[i]), objects_of[i], bool(parsed[i] and parsed[i].acts_on)) for i in entries
+        ]
+        # Few distinct (keys, objects, shape) among hundreds of entries: the bonus is computed per distinct one.
+        self._features = list(dict.fromkeys(features))
+        self._feature_of = np.array([self._features.index(f) for f in features], dtype=np.int64)
+
+    @contextmanager
+    def leaving_out(self, source: str | None) -> Iterator[None]:
+        """Score without one writer's support (scoring the tune split writer by writer)."""
+        saved, self._left_out = self._left_out, source
+        try:
+            yield
+        finally:
+            self._left_out = saved
 
     def scores(self, mine: frozenset[str], vector: np.ndarray, grounding=None) -> tuple[np.ndarray, np.ndarray]:
         """(score, cosine) of every exemplar for an utterance's direction keys and its grounding."""
-        cosine = self.embeddings @ vector
+        cosine = self._vectors @ vector
         objects = grounding.objects if grounding is not None else frozenset()
         bonus = np.array(
-            [agreement(mine, k) + object_agreement(objects, o) for k, o in zip(self._keys, self._objects, strict=True)]
-        )
-        if objects:
-            bonus -= SHAPE_PENALTY * (self._names_objects & (self._acts_on != grounding.acts_on))
-        return cosine + bonus.astype(np.float32), cosine
+            [
+                agreement(mine, k)
+                + object_agreement(objects, o)
+                - (SHAPE_PENALTY if objects and o and acts_on != grounding.acts_on else 0.0)
+                for k, o, acts_on in self._features
+            ],
+            dtype=np.float32,
+        )[self._feature_of]
+        score = cosine + bonus
+        if self._left_out is not None:
+            score[self._source == self._left_out] = -np.inf
+        return best_per_exemplar(score, cosine, self._target, len(self.exemplars))
 
     def nearest(self, text: str, k: int = SUGGESTIONS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Indices, scores and cosine similarities of the k best exemplars (exact search)."""
