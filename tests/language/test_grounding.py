@@ -39,6 +39,9 @@ def test_typos_are_read_as_the_words_meant(grounded):
     assert grounded.match("open the drawr").meaning == "open-drawer"
     assert grounded.match("a bit to the lefft").meaning == "left"
     assert grounded.speller.correct("the frying pan") == "the frying pan"  # a real word is never "fixed"
+    # The act examples' own typos are not known words, so the same typo said again is fixed.
+    typos = {w for t, _ in grounded.acts.examples for w in t.split() if grounded.speller.correct_word(w) != w}
+    assert typos and not typos & grounded.speller.known
 
 
 def test_dialogue_acts_beyond_the_patterns(grounded):
@@ -107,3 +110,21 @@ def test_descriptions_and_portions_of_desk_objects_are_not_refused(grounded):
     assert described.objects == {"yellow_cup", "green_cup"}  # the marbles only say which
     m = grounded.match("throw the crumpled ball of paper in the bin")
     assert m.accepted and m.meaning == "clean-trash"
+
+
+def test_a_strong_act_cue_decides_before_grounding_and_direction_words_inside_a_cue_do_not_count(grounded):
+    assert grounded.match("pop it off the stack").act == "undo"  # a stack is not looked for
+    assert grounded.match("reverse that last correction").act == "reverse"  # the act's verb, not its object
+    assert grounded.match("take that back please").act == "undo"  # "back" belongs to the cue
+    assert grounded.match("drop the previous correction").act == "undo"  # what an act applies to
+    assert grounded.match("undo every correction").act == "restart"
+    assert grounded.match("stop at the bin").act == "correction"  # it names a desk object: not an act
+
+
+def test_a_negated_mention_is_not_the_one_meant_and_generic_nouns_are_not_things(grounded):
+    m = grounded.match("over to the yellow cup, not the green one")
+    assert m.accepted and m.meaning == "yellow cup"
+    assert grounded.match("go to that bin thing").meaning == "bin"
+    m = grounded.match("go to the purple thing")
+    assert not m.accepted and "purple thing" in m.reason
+    assert grounded.match("tip the green cup's contents into the white bowl").accepted  # a part of a desk object

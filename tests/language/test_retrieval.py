@@ -11,13 +11,16 @@ def test_encoder_gives_unit_vectors_and_caches_them(encoder):
     np.testing.assert_allclose(encoder.encode(["towards the knob"])[0], a[1], atol=1e-6)
 
 
-def test_the_evaluation_reports_a_split_and_its_sweep(training_index):
+def test_the_evaluation_reports_a_split_and_its_sweep(training_index, encoder):
     from lilac.data.heldout import paraphrases
     from lilac.data.utterances import true_alpha
     from lilac.language.gating import ManualLabeler
+    from lilac.language.retrieval import ExemplarIndex
+    from lilac.world.vocabulary import desk_objects
 
     labeler = ManualLabeler({p.text: true_alpha(p.kind) for p in paraphrases("tune")})
-    report = evaluate(training_index, labeler, "tune", sweep=(0.4, 0.6))
+    desk = ExemplarIndex.build(training_index.exemplars, encoder, objects=desk_objects())
+    report = evaluate(desk, labeler, "tune", sweep=(0.4, 0.6))
     assert report["alpha_accuracy"] == 1.0 and report["in_scene"] == len(paraphrases("tune"))
     assert report["retrieval_accuracy"] >= 0.85, report["retrieval_misses"]
     assert report["unrelated_false_accepts"] <= 0.05, report["false_accepts"]

@@ -17,9 +17,11 @@ Three ways in, however the act is phrased:
 1. a short list of whole-utterance patterns (exact, instant: "undo", "the other way");
 2. cue words anywhere in the utterance (``CUES``, from the training phrasings and the tune split's
    act phrasings): a strong cue ("undo", "stop", "from the top", "back to the start") decides even
-   beside a direction word ("stop right there"); a weak one ("remove", "wait", "hold on") only when
-   the utterance names no direction; "all" or "everything" with an undo cue is a restart; when
-   cues of several acts are said, the last one counts ("wait, undo that");
+   beside a direction word ("stop right there") or a word for something not on the desk ("pop it
+   off the stack"); then what an act applies to ("the last correction"); a weak cue ("remove",
+   "wait", "hold on") only when the utterance names no direction outside its cues ("take that
+   back" names none); "all", "every" or "everything" with an undo cue is a restart; when cues of
+   several acts are said, the last one counts ("wait, undo that");
 3. a vote of the nearest examples over sentence embeddings of the tune split's act phrasings
    (``lilac.data.heldout``): the utterance is an act when its nearest act example is at least
    ``MIN_SIMILARITY`` close and not farther than the best instruction or correction exemplar by
@@ -76,12 +78,14 @@ def _cues(phrases: dict[str, str]) -> dict[str, re.Pattern]:
 
 CUES = {
     "strong": _cues({
-        "undo": r"undo|revert|cancel|never ?mind|scratch that|pop|(that|the|last) correction",
+        "undo": r"undo|revert|cancel|never ?mind|scratch that|pop",
         "reverse": r"reverse|opposite|invert|(other|wrong) (way|direction)|(flip|switch) (the |that )?direction",
         "restart": r"restart|reset|(start|begin) (over|again|from)|from (the )?(top|beginning|start|scratch)|original"
-        r"|back to (the )?(start|beginning|instruction)|all (the |of the )?corrections|the corrections|square one",
+        r"|back to (the )?(start|beginning|instruction)|square one",
         "stop": r"stop|halt|freeze|pause|hold it (right )?there",
     }),
+    # What an act applies to, when no act verb is said: "drop the most recent correction".
+    "object": _cues({"undo": r"correction", "restart": r"corrections"}),
     "weak": _cues({
         "undo": r"forget|ignore|remove|get rid of|take (it|that) back"
         r"|last one|not that",
@@ -90,15 +94,23 @@ CUES = {
         "stop": r"wait|hold (on|still|it|there)|stay (still|there|put)|keep still|don'?t move|hang on",
     }),
 }  # fmt: skip
-_ALL = re.compile(r"\b(all|everything)\b", re.IGNORECASE)
+_ALL = re.compile(r"\b(all|every|everything)\b", re.IGNORECASE)
 
 
-def cue_act(text: str, directed: bool) -> str | None:
-    """The act its cue words say, or None; ``directed``: the utterance names a direction."""
-    for strength in ("strong", "weak"):
-        if strength == "weak" and directed:
+def without_cues(text: str) -> str:
+    """The text with its cue words blanked: "take that back" names no direction."""
+    for cues in CUES.values():
+        for cue in cues.values():
+            text = cue.sub(" ", text)
+    return text
+
+
+def cue_act(text: str, directed: bool, tiers: tuple[str, ...] = tuple(CUES)) -> str | None:
+    """The act its cue words say, or None; ``directed``: the utterance names a direction outside its cues."""
+    for tier in tiers:
+        if tier == "weak" and directed:
             return None
-        said = [(m.start(), act) for act, cue in CUES[strength].items() for m in cue.finditer(text)]
+        said = [(m.start(), act) for act, cue in CUES[tier].items() for m in cue.finditer(text)]
         if said:
             act = max(said)[1]
             return "restart" if act == "undo" and _ALL.search(text) else act

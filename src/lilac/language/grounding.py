@@ -32,8 +32,10 @@ NON_OBJECT_NOUNS = frozenset(
     """bit touch tad moment way side direction right left front bottom place piece one gripper hand finger
     wrist arm robot tilt twist turn roll bank head slide clockwise counterclockwise anticlockwise correction
     beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift
-    centimetre inch couple base task plan""".split()
+    centimetre inch couple base task plan sec second minute degree axis stack thing""".split()
 )
+GENERIC = frozenset("one ones thing things".split())  # "the blue one", "the orange thing"
+NEGATIONS = frozenset({"not", "n't"})
 # Words for things that are not on the desk, from the tune split's out-of-scene items.
 THING_EXAMPLES = tuple(
     """basket tray banana cereal sink bottle ketchup eggs fridge saucepan oven board glass coaster juice
@@ -63,8 +65,11 @@ def lemmas(text: str) -> list[str]:
 
 
 def _describes_a_scene_object(token, covered: list[bool]) -> bool:
-    """A modifier of a scene term ("the crumpled paper") or a portion of one ("a ball of paper")."""
+    """A modifier of a scene term ("the crumpled paper") or a portion of one ("a ball of paper",
+    "the cup's contents")."""
     if token.dep_ in ("compound", "amod", "nmod") and covered[token.head.i]:
+        return True
+    if any(child.dep_ == "poss" and covered[child.i] for child in token.children):
         return True
     return any(
         child.dep_ == "prep" and child.lower_ == "of" and any(covered[g.i] for g in child.children)
@@ -165,14 +170,20 @@ class SceneGrounder:
             if covered[j]:
                 continue
             word = lem[j]
-            if word in COLOURS and (j + 1 == len(doc) or lem[j + 1] in ("one", "ones") or not doc[j + 1].is_alpha):
+            if word in COLOURS and (j + 1 == len(doc) or lem[j + 1] in GENERIC or not doc[j + 1].is_alpha):
                 fits = tuple(o.name for o in self.objects if o.colour == word)
-                grounding.mentions.append(Mention(f"{word} one", fits))
+                grounding.mentions.append(
+                    Mention(f"{word} {lem[j + 1] if j + 1 < len(doc) and lem[j + 1] in GENERIC else 'one'}", fits)
+                )
+                heads.append(j)
+                span[j] = len(heads) - 1
                 covered[j] = True
             elif word == "other" and j + 1 < len(doc) and lem[j + 1] == "one" and context:
                 nouns = {self._by_name[n].noun for n in context if n in self._by_name}
                 fits = tuple(o.name for o in self.objects if o.noun in nouns and o.name not in context)
                 grounding.mentions.append(Mention("other one", fits or tuple(context), True))
+                heads.append(j + 1)
+                span[j] = span[j + 1] = len(heads) - 1
             elif (
                 token.pos_ in ("NOUN", "PROPN")
                 and token.is_alpha
@@ -187,6 +198,11 @@ class SceneGrounder:
         for k, h in enumerate(heads):
             prep = doc[h].head
             if prep.pos_ == "ADP" and span[prep.head.i] not in (-1, k):
+                grounding.mentions[k] = replace(grounding.mentions[k], describes=True)
+        # "the green cup, not the yellow": the first mention after a negation is the one not meant.
+        for j in (j for j, t in enumerate(doc) if t.lower_ in NEGATIONS):
+            k = next((span[i] for i in range(j + 1, len(doc)) if span[i] >= 0), None)
+            if k is not None and len(grounding.mentions) > 1:
                 grounding.mentions[k] = replace(grounding.mentions[k], describes=True)
         # A verb inside an object's name ("felt tip" parses as "felt" acting on "tip") acts on nothing.
         grounding.acts_on = any(

@@ -12,9 +12,11 @@ Unlike the original, an utterance is refused, the control space unchanged and th
 An exemplar is scored by its own phrasing and by the tune split's paraphrases that stand for it
 (``support``: other people's words for the same meaning).
 
-Typos are fixed first (``spelling``); dialogue acts are recognised by pattern or by their nearest
-act examples (``acts``). The score of an exemplar is its cosine similarity plus the agreement of
-direction words (``keywords``) and of the scene objects both name (``OBJECT_BONUS``/``PENALTY``).
+Typos are fixed first (``spelling``); dialogue acts are recognised by pattern, by a strong cue word
+(before grounding: "pop it off the stack" is an undo, not a stack to look for), or after grounding
+by weaker cues and their nearest act examples (``acts``). The score of an exemplar is its cosine
+similarity plus the agreement of direction words (``keywords``) and of the scene objects both name
+(``OBJECT_BONUS``/``PENALTY``).
 """
 
 from __future__ import annotations
@@ -28,9 +30,9 @@ import numpy as np
 
 from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS, training_utterances
 from lilac.language import hygiene
-from lilac.language.acts import ActClassifier, act_of, control_act
+from lilac.language.acts import ActClassifier, act_of, control_act, cue_act, without_cues
 from lilac.language.keywords import TRANSLATIONS, agreement, keys, lexicon
-from lilac.language.spelling import Speller, words, zipf
+from lilac.language.spelling import Speller, words
 from lilac.language.support import best_per_exemplar, stand_ins, tune_support
 
 # Chosen with `lilac language eval --split tune` on the default dataset (seed 0): the sweep over the
@@ -40,7 +42,6 @@ OBJECT_BONUS = 0.15  # per unit of overlap (Jaccard) between the objects utteran
 OBJECT_PENALTY = 0.15  # both name objects, none the same
 SHAPE_PENALTY = 0.2  # both name objects, one with a verb acting on something and the other without
 SUGGESTIONS = 3
-MIN_ZIPF_KNOWN = 1.0  # wordfreq Zipf: below it an act example's word is taken for a typo
 
 
 def meaning_of(text: str, kind: str) -> str | None:
@@ -137,8 +138,11 @@ class ExemplarIndex:
             w for t, _ in training_utterances() for w in words(t)
         }
         known |= lexicon() | NON_OBJECT_NOUNS | COLOURS
-        # The act examples hold typos on purpose ("udno that"): only their real words are known.
-        known |= {w for t, _ in self.acts.examples for w in words(t) if zipf(w) >= MIN_ZIPF_KNOWN}
+        # The act examples hold typos on purpose ("udno that", "revers"): a word of theirs is known
+        # unless it is one edit from a much more common known word.
+        act_words = {w for t, _ in self.acts.examples for w in words(t)}
+        with_acts = Speller(known | act_words)
+        known |= {w for w in act_words if with_acts.correct_word(w, trust_known=False) == w}
         self.grounder = SceneGrounder(tuple(objects), self.encoder) if objects else None
         if self.grounder:
             known |= self.grounder.term_words
@@ -221,6 +225,10 @@ class ExemplarIndex:
             return Match(cleaned, act, None, 1.0, True, None)
         in_force = frozenset(context.objects) if context is not None else frozenset()
         grounding = self.grounder.parse(corrected, in_force) if self.grounder else None
+        directed = bool(direction_keys(without_cues(corrected), grounding) & TRANSLATIONS)
+        strong = cue_act(corrected, directed, ("strong",))
+        if strong and not (grounding and grounding.objects):  # "pop it off the stack": no thing to see
+            return Match(cleaned, strong, None, 1.0, True, None)
         pending = self.grounder.pending_words(grounding) if grounding else []
         if pending and hasattr(self.encoder, "encode_new"):  # one forward pass for the sentence and its new nouns
             vectors = self.encoder.encode_new([corrected, *pending])
@@ -238,7 +246,6 @@ class ExemplarIndex:
                 reason = self.grounder.refusal(missing)
                 return Match(cleaned, "none", None, float(cosine[top[0]]), False, None, reason=reason)
         objects = grounding.objects if grounding is not None else frozenset()  # judged: synonyms included
-        directed = bool(mine & TRANSLATIONS)
         act, act_similarity = self.acts.classify(corrected, vector, float(cosine.max()), directed, bool(objects))
         if act:
             return Match(cleaned, act, None, act_similarity, True, None)

@@ -59,8 +59,14 @@ class Speller:
             for key in _deletes(word) | {word}:
                 self._index.setdefault(key, set()).add(word)
 
-    def correct_word(self, word: str) -> str:
-        if word in self.known or len(word) < MIN_LENGTH or not word.isalpha() or zipf(word) > MAX_ZIPF:
+    def correct_word(self, word: str, trust_known: bool = True) -> str:
+        """``trust_known=False``: as if the word were not known (is a known word a typo of another?)."""
+        if (
+            (trust_known and word in self.known)
+            or len(word) < MIN_LENGTH
+            or not word.isalpha()
+            or zipf(word) > MAX_ZIPF
+        ):
             return word
         found = set()
         for key in _deletes(word) | {word}:

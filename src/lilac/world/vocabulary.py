@@ -109,7 +109,7 @@ DESK_OBJECTS: tuple[SceneObject, ...] = (
     ),
     SceneObject("cabinet", "cabinet", None, ("cupboard",), at="drawer_knob"),
     SceneObject("drawer", "drawer", None, (), at="drawer_knob"),
-    SceneObject("drawer_knob", "knob", None, ("handle", "drawer knob", "drawer handle")),
+    SceneObject("drawer_knob", "knob", None, ("handle", "drawer knob", "drawer handle", "drawer pull")),
     SceneObject("book", "book", "red", ("hardback", "spine")),
     SceneObject("shelf_book", "book", "green"),
     SceneObject("bookshelf", "bookshelf", None, ("bookcase", "shelf"), at="bookshelf_slot"),
