@@ -128,3 +128,12 @@ def test_a_negated_mention_is_not_the_one_meant_and_generic_nouns_are_not_things
     m = grounded.match("go to the purple thing")
     assert not m.accepted and "purple thing" in m.reason
     assert grounded.match("tip the green cup's contents into the white bowl").accepted  # a part of a desk object
+
+
+def test_words_that_look_like_directions_or_objects_but_are_not(grounded):
+    assert grounded.match("stay right there").act == "stop"  # "right there" names no direction
+    assert grounded.match("bring it toward me").meaning == "backward"
+    assert grounded.match("move ahead a bit").meaning == "forward"
+    assert grounded.match("scrap every correction").act == "restart"  # the verb is not the paper's "scrap"
+    assert grounded.match("delete the last command").act == "undo"
+    assert grounded.match("go to the blue marker pls").meaning == "blue marker"

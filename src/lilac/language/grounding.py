@@ -32,7 +32,7 @@ NON_OBJECT_NOUNS = frozenset(
     """bit touch tad moment way side direction right left front bottom place piece one gripper hand finger
     wrist arm robot tilt twist turn roll bank head slide clockwise counterclockwise anticlockwise correction
     beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift
-    centimetre inch couple base task plan sec second minute degree axis stack thing""".split()
+    centimetre inch couple base task plan sec second minute degree axis stack thing command mess""".split()
 )
 GENERIC = frozenset("one ones thing things".split())  # "the blue one", "the orange thing"
 NEGATIONS = frozenset({"not", "n't"})
@@ -148,7 +148,7 @@ class SceneGrounder:
         i = 0
         while i < len(doc):
             hit = next((kv for kv in self._terms if tuple(lem[i : i + len(kv[0])]) == kv[0]), None)
-            if hit is None:
+            if hit is None or (len(hit[0]) == 1 and doc[i].pos_ == "VERB"):  # "scrap every correction": no scrap
                 i += 1
                 continue
             key, names = hit

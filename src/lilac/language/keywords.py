@@ -20,7 +20,7 @@ _GROUPS: dict[str, tuple[str, ...]] = {
     "left": ("left",),
     "up": ("up", "higher", "raise", "lift", "above"),
     "down": ("down", "lower", "drop"),
-    "forward": ("forward", "away"),
+    "forward": ("forward", "away", "ahead"),
     "back": ("back", "towards me", "to me"),
     "tilt": ("tilt", "tip", "angle", "lean", "roll", "pitch", "bank", "point"),
     "twist": ("twist", "rotate", "turn", "spin"),
@@ -43,6 +43,8 @@ _PATTERNS = _compiled(_GROUPS)
 _ALONE = _compiled(_ALONE_GROUPS)
 _WARD = re.compile(r"\b(right|left|up|down|back|for)wards?\b")
 _COUNTER = re.compile(r"\b(counter|anti)[\s-]?clockwise\b")
+_INTENSIFIER = re.compile(r"\bright (?=there|here|now|away)")  # "stay right there" names no direction
+_TOWARD = re.compile(r"\btoward\b")
 
 BONUS = 0.12  # per unit of key-word overlap (Jaccard)
 PENALTY = 0.15  # per contradiction
@@ -50,8 +52,9 @@ PENALTY = 0.15  # per contradiction
 
 def normalise(text: str) -> str:
     """English direction morphology: "rightwards", "upward", "backwards" -> "right", "up", "back";
-    "counter clockwise", "anti-clockwise" -> "counterclockwise" (not clockwise)."""
-    low = _COUNTER.sub("counterclockwise", text.lower())
+    "counter clockwise", "anti-clockwise" -> "counterclockwise" (not clockwise); "toward" ->
+    "towards"; "right" before "there", "here", "now", "away" is no direction."""
+    low = _TOWARD.sub("towards", _INTENSIFIER.sub("", _COUNTER.sub("counterclockwise", text.lower())))
     return _WARD.sub(lambda m: "forward" if m.group(1) == "for" else m.group(1), low)
 
 

@@ -19,6 +19,7 @@ from functools import lru_cache
 MIN_GAIN = 1.5  # Zipf units: a correction must be at least ~30x more frequent than the word typed
 MAX_ZIPF = 3.3  # a word this common is meant as typed ("pan", "hand"), whatever it is one edit from
 MIN_LENGTH = 3  # shorter words are left alone ("ok", "up")
+ABBREVIATIONS = {"pls": "please", "plz": "please", "thx": "thanks"}  # texting, not typos
 _TOKEN = re.compile(r"[a-z]+(?:['-][a-z]+)*|[^a-z\s]+")
 
 
@@ -93,6 +94,6 @@ class Speller:
                 merged[-1] += token  # "counter clockwise" -> "counterclockwise"
             else:
                 merged.append(token)
-        fixed = [self.correct_word(t) for t in merged]
+        fixed = [ABBREVIATIONS.get(t) or self.correct_word(t) for t in merged]
         text = " ".join(fixed)
         return re.sub(r" ([,.!?;:])", r"\1", text)
