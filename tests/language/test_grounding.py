@@ -137,3 +137,9 @@ def test_words_that_look_like_directions_or_objects_but_are_not(grounded):
     assert grounded.match("scrap every correction").act == "restart"  # the verb is not the paper's "scrap"
     assert grounded.match("delete the last command").act == "undo"
     assert grounded.match("go to the blue marker pls").meaning == "blue marker"
+
+
+def test_more_ways_to_say_an_act(grounded):
+    assert grounded.match("take back that correction").act == "undo"
+    assert grounded.match("give me a clean slate").act == "restart"
+    assert grounded.match("move to the empty spot on the shelf").meaning == "bookshelf"  # the slot is a spot

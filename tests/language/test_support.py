@@ -68,5 +68,13 @@ def test_support_is_bound_to_the_scene(encoder, exemplars):
 def test_the_tune_split_is_the_default_support_and_each_item_knows_its_writer():
     support = tune_support()
     assert support and all(p.context is None and p.source.startswith("tune_") for p in support)
-    assert {p.source for p in paraphrases("tune")} == {"tune_0", "tune_1", "tune_2", "tune_3", "tune_4", "tune_5"}
+    assert {p.source for p in paraphrases("tune")} == {
+        "tune_0",
+        "tune_1",
+        "tune_2",
+        "tune_3",
+        "tune_4",
+        "tune_5",
+        "tune_6",
+    }
     assert {p.source for p in paraphrases("test")} == {"test"}

@@ -81,13 +81,13 @@ CUES = {
         "undo": r"undo|revert|cancel|never ?mind|scratch that|pop",
         "reverse": r"reverse|opposite|invert|(other|wrong) (way|direction)|(flip|switch) (the |that )?direction",
         "restart": r"restart|reset|(start|begin) (over|again|from)|from (the )?(top|beginning|start|scratch)|original"
-        r"|back to (the )?(start|beginning|instruction|plan)|square one",
+        r"|back to (the )?(start|beginning|instruction|plan)|square one|slate",
         "stop": r"stop|halt|freeze|pause|hold it (right )?there",
     }),
     # What an act applies to, when no act verb is said: "drop the most recent correction".
     "object": _cues({"undo": r"correction", "restart": r"corrections"}),
     "weak": _cues({
-        "undo": r"forget|ignore|remove|delete|get rid of|take (it|that) back|scrap (that|it|this|all|every)"
+        "undo": r"forget|ignore|remove|delete|get rid of|take (it |that |this )?back|scrap (that|it|this|all|every)"
         r"|last one|not that",
         "reverse": r"turn (that|it) around|backwards? from that",
         "restart": r"clear|everything",

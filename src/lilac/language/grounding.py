@@ -32,7 +32,7 @@ NON_OBJECT_NOUNS = frozenset(
     """bit touch tad moment way side direction right left front bottom place piece one gripper hand finger
     wrist arm robot tilt twist turn roll bank head slide clockwise counterclockwise anticlockwise correction
     beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift
-    centimetre inch couple base task plan sec second minute degree axis stack thing command mess""".split()
+    centimetre inch couple base task plan sec second minute degree axis stack thing command mess mistake""".split()
 )
 GENERIC = frozenset("one ones thing things".split())  # "the blue one", "the orange thing"
 NEGATIONS = frozenset({"not", "n't"})

@@ -113,7 +113,7 @@ DESK_OBJECTS: tuple[SceneObject, ...] = (
     SceneObject("book", "book", "red", ("hardback", "spine")),
     SceneObject("shelf_book", "book", "green"),
     SceneObject("bookshelf", "bookshelf", None, ("bookcase", "shelf"), at="bookshelf_slot"),
-    SceneObject("bookshelf_slot", "slot", None, ("gap", "shelf slot", "empty slot", "space", "empty space")),
+    SceneObject("bookshelf_slot", "slot", None, ("gap", "shelf slot", "empty slot", "space", "empty space", "spot")),
     SceneObject("yellow_cup", "cup", "yellow", ("mug",)),
     SceneObject("green_cup", "cup", "green", ("mug",)),
     SceneObject("marbles", "marble", None, ("water",)),
