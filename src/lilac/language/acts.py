@@ -128,6 +128,8 @@ class ActClassifier:
     def without(self, source: str | None) -> ActClassifier:
         """The same classifier without one tune writer's examples (scoring the tune split writer by writer)."""
         keep = [i for i, (t, _) in enumerate(self.examples) if source is None or source_of(t) != source]
+        if len(keep) == len(self.examples):
+            return self
         other = object.__new__(ActClassifier)
         other.examples = tuple(self.examples[i] for i in keep)
         other.acts, other.vectors = self.acts[keep], self.vectors[keep]

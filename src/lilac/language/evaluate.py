@@ -7,7 +7,7 @@ the missing thing), and the sweep: the same numbers at other thresholds.
 
 The tune split is retrieval's support and the act classifier's examples, so each of its items is
 scored *leaving its writer out*: with the other writers' support and examples only, as a new
-person's words are (``ExemplarIndex.leaving_out``, ``ActClassifier.without``).
+person's words are (``ExemplarIndex.leaving_out``).
 """
 
 from __future__ import annotations
@@ -51,13 +51,8 @@ def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
 
 def _left_out(index: ExemplarIndex, text: str) -> Match:
     """Match a tune act phrasing or chatter sentence with its writer's examples and support left out."""
-    source = source_of(text)
-    full, index.acts = index.acts, index.acts.without(source)
-    try:
-        with index.leaving_out(source):
-            return index.match(text)
-    finally:
-        index.acts = full
+    with index.leaving_out(source_of(text)):
+        return index.match(text)
 
 
 def _accepted(m: Match, threshold: float) -> bool:

@@ -170,11 +170,10 @@ class SceneGrounder:
             if covered[j]:
                 continue
             word = lem[j]
-            if word in COLOURS and (j + 1 == len(doc) or lem[j + 1] in GENERIC or not doc[j + 1].is_alpha):
+            generic = lem[j + 1] if j + 1 < len(doc) and lem[j + 1] in GENERIC else None
+            if word in COLOURS and (generic or j + 1 == len(doc) or not doc[j + 1].is_alpha):
                 fits = tuple(o.name for o in self.objects if o.colour == word)
-                grounding.mentions.append(
-                    Mention(f"{word} {lem[j + 1] if j + 1 < len(doc) and lem[j + 1] in GENERIC else 'one'}", fits)
-                )
+                grounding.mentions.append(Mention(f"{word} {generic or 'one'}", fits))
                 heads.append(j)
                 span[j] = len(heads) - 1
                 covered[j] = True

@@ -115,6 +115,7 @@ class ExemplarIndex:
         self._support_vectors = (
             encoder.encode([p.text for p in self.support]) if self.support else np.zeros((0, self.embeddings.shape[1]))
         )
+        self._stand_ins = stand_ins(self.support, self._support_vectors, self.exemplars, self.embeddings)
         self._left_out: str | None = None
         self.grounder = None
         self.set_scene(objects)
@@ -150,8 +151,7 @@ class ExemplarIndex:
         # The support's typos are read as an utterance's would be ("bakc up" is back, not up).
         texts = [e.text for e in self.exemplars] + [self.speller.correct(p.text) for p in self.support]
         parsed = [self.grounder.parse(t) for t in texts] if self.grounder else [None] * len(texts)
-        targets = stand_ins(self.support, self._support_vectors, self.exemplars, self.embeddings)
-        n = len(self.exemplars)
+        targets, n = self._stand_ins, len(self.exemplars)
         # An entry is an exemplar or a paraphrase standing for one; a paraphrase naming what the
         # scene lacks stands for nothing here.
         entries = list(range(n)) + [
@@ -170,17 +170,19 @@ class ExemplarIndex:
             (direction_keys(texts[i], parsed[i]), objects_of[i], bool(parsed[i] and parsed[i].acts_on)) for i in entries
         ]
         # Few distinct (keys, objects, shape) among hundreds of entries: the bonus is computed per distinct one.
-        self._features = list(dict.fromkeys(features))
-        self._feature_of = np.array([self._features.index(f) for f in features], dtype=np.int64)
+        distinct = {f: i for i, f in enumerate(dict.fromkeys(features))}
+        self._features = list(distinct)
+        self._feature_of = np.array([distinct[f] for f in features], dtype=np.int64)
 
     @contextmanager
     def leaving_out(self, source: str | None) -> Iterator[None]:
-        """Score without one writer's support (scoring the tune split writer by writer)."""
-        saved, self._left_out = self._left_out, source
+        """Match without one tune writer's support and act examples (scoring tune writer by writer)."""
+        saved = self._left_out, self.acts
+        self._left_out, self.acts = source, self.acts.without(source)
         try:
             yield
         finally:
-            self._left_out = saved
+            self._left_out, self.acts = saved
 
     def scores(self, mine: frozenset[str], vector: np.ndarray, grounding=None) -> tuple[np.ndarray, np.ndarray]:
         """(score, cosine) of every exemplar for an utterance's direction keys and its grounding."""
