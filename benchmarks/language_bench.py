@@ -3,7 +3,8 @@
 Prints one JSON object. The exemplars are every built-in training phrasing (about 150), grounded in
 the desk's objects; the utterances are the test split (in-scene, acts, out-of-scene, chatter), each
 matched 5 times: the median over all, the worst utterance's median, and the worst among those
-understood, which turn into a control space (the issue's 20 ms bound);
+understood, which turn into a control space (the issue's 20 ms bound), and the understood ones' first
+match (it also encodes the nouns the grounder meets for the first time);
 wall-clock times on a shared machine rise with its load, so the CPU time and the load are printed too.
 The encoder's share is measured alone, with the direct BERT forward (``lilac.language.bert``) and
 with transformers' ``BertModel``, on the same utterances.
@@ -77,6 +78,8 @@ def main() -> None:
         worst = max(per_text, key=lambda t: np.median(per_text[t]))
         # Only an understood utterance turns into a control space; a refusal changes nothing.
         worst_taken = max((t for t in per_text if accepted[t]), key=lambda t: np.median(per_text[t]))
+        # The first match of each also encodes the nouns the grounder has not met yet (then cached).
+        first_taken = [per_text[t][0] for t in per_text if accepted[t]]
     forward_ms = encoder_forward_ms(encoder, texts)
     print(
         json.dumps(
@@ -94,6 +97,8 @@ def main() -> None:
                 "worst_utterance": worst,
                 "worst_understood_median_ms": round(1000 * float(np.median(per_text[worst_taken])), 2),
                 "worst_understood": worst_taken,
+                "understood_first_match_ms_median": round(1000 * float(np.median(first_taken)), 2),
+                "understood_first_match_ms_max": round(1000 * float(np.max(first_taken)), 2),
                 **forward_ms,
             }
         )

@@ -119,8 +119,11 @@ class SceneGrounder:
             for term in obj.terms:
                 key = tuple(t.lemma_.lower() for t in nlp(term))
                 by_term.setdefault(key, []).append(obj.name)
-        # Longest first, so "trash bin" wins over "trash" and "plant pot" over "pot".
-        self._terms = sorted(by_term.items(), key=lambda kv: -len(kv[0]))
+        # Longest first, so "trash bin" wins over "trash" and "plant pot" over "pot"; indexed by
+        # their first lemma, so a word is compared only with the terms it can start.
+        self._terms_from: dict[str, list[tuple[tuple[str, ...], list[str]]]] = {}
+        for key, names in sorted(by_term.items(), key=lambda kv: -len(kv[0])):
+            self._terms_from.setdefault(key[0], []).append((key, names))
         self._by_name = {o.name: o for o in self.objects}
         self._colours = {o.colour for o in self.objects if o.colour}
         self.term_words = frozenset(w for key in by_term for w in key)
@@ -147,7 +150,8 @@ class SceneGrounder:
         span = [-1] * len(doc)  # the mention each token belongs to
         i = 0
         while i < len(doc):
-            hit = next((kv for kv in self._terms if tuple(lem[i : i + len(kv[0])]) == kv[0]), None)
+            starting = self._terms_from.get(lem[i], ())
+            hit = next((kv for kv in starting if tuple(lem[i : i + len(kv[0])]) == kv[0]), None)
             if hit is None or (len(hit[0]) == 1 and doc[i].pos_ == "VERB"):  # "scrap every correction": no scrap
                 i += 1
                 continue

@@ -88,6 +88,12 @@ def direction_keys(text: str, grounding=None) -> frozenset[str]:
     return keys(text)
 
 
+def _distinct(values: list) -> tuple[list, np.ndarray]:
+    """The distinct values, first seen first, and the index of each value among them."""
+    index = {v: i for i, v in enumerate(dict.fromkeys(values))}
+    return list(index), np.array([index[v] for v in values], dtype=np.int64)
+
+
 def object_agreement(mine: frozenset[str], theirs: frozenset[str]) -> float:
     if not mine or not theirs:
         return 0.0
@@ -166,13 +172,12 @@ class ExemplarIndex:
         )
         objects_of = [g.objects if g is not None else frozenset() for g in parsed]
         self._objects = objects_of[:n]  # the exemplars' own (for "the other cup")
-        features = [
-            (direction_keys(texts[i], parsed[i]), objects_of[i], bool(parsed[i] and parsed[i].acts_on)) for i in entries
-        ]
-        # Few distinct (keys, objects, shape) among hundreds of entries: the bonus is computed per distinct one.
-        distinct = {f: i for i, f in enumerate(dict.fromkeys(features))}
-        self._features = list(distinct)
-        self._feature_of = np.array([distinct[f] for f in features], dtype=np.int64)
+        # Few distinct key sets and object sets among hundreds of entries: an utterance's agreement
+        # with each is computed once per distinct one, then gathered for every entry.
+        self._key_sets, self._key_of = _distinct([direction_keys(texts[i], parsed[i]) for i in entries])
+        self._object_sets, self._objects_of = _distinct([objects_of[i] for i in entries])
+        self._names_objects = np.array([bool(objects_of[i]) for i in entries])
+        self._acts_on = np.array([bool(parsed[i] and parsed[i].acts_on) for i in entries])
 
     @contextmanager
     def leaving_out(self, source: str | None) -> Iterator[None]:
@@ -188,16 +193,12 @@ class ExemplarIndex:
         """(score, cosine) of every exemplar for an utterance's direction keys and its grounding."""
         cosine = self._vectors @ vector
         objects = grounding.objects if grounding is not None else frozenset()
-        bonus = np.array(
-            [
-                agreement(mine, k)
-                + object_agreement(objects, o)
-                - (SHAPE_PENALTY if objects and o and acts_on != grounding.acts_on else 0.0)
-                for k, o, acts_on in self._features
-            ],
-            dtype=np.float32,
-        )[self._feature_of]
-        score = cosine + bonus
+        bonus = np.array([agreement(mine, k) for k in self._key_sets])[self._key_of]
+        if objects:  # naming no object, an utterance agrees or disagrees with no entry's objects
+            bonus = bonus + np.array([object_agreement(objects, o) for o in self._object_sets])[self._objects_of]
+            shapes_differ = self._names_objects & (self._acts_on != grounding.acts_on)
+            bonus -= np.where(shapes_differ, SHAPE_PENALTY, 0.0)
+        score = cosine + bonus.astype(np.float32)
         if self._left_out is not None:
             score[self._source == self._left_out] = -np.inf
         return best_per_exemplar(score, cosine, self._target, len(self.exemplars))
