@@ -98,7 +98,7 @@ def test_hand_relative_state_features():
     state = torch.zeros(2, 56)
     state[:, 7:10] = torch.tensor([0.5, 0.1, 0.2])
     state[:, 14:17] = torch.tensor([0.6, 0.1, 0.0])  # the first object
-    features = hand_relative(state)
+    features = hand_relative(state, 14)
     assert features.shape == (2, 56 + 42)
     torch.testing.assert_close(features[:, 56:59], torch.tensor([[0.1, 0.0, -0.2]] * 2))
     model = LatentActionModel(ModelConfig(kind="lilac", hand_relative=True)).eval()
@@ -106,6 +106,14 @@ def test_hand_relative_state_features():
     assert model(state, language, torch.ones(16), z).shape == (16, 6)
     with pytest.raises(ValueError, match="xyz triples"):
         LatentActionModel(ModelConfig(state_dim=15, hand_relative=True))
+    # Orientation axes after the positions are not taken for positions.
+    axes = torch.zeros(2, 56 + 6)
+    axes[:, :56] = state[:2]
+    turned = LatentActionModel(ModelConfig(kind="lilac", state_dim=62, hand_relative=True, positions=14))
+    assert turned.state_encoder.norm.num_features == 62 + 42
+    torch.testing.assert_close(hand_relative(axes, 14)[:, 62:], hand_relative(state[:2], 14)[:, 56:])
+    with pytest.raises(ValueError, match="15 object positions do not fit a 56-d state"):
+        ModelConfig(state_dim=56, positions=15)
 
 
 def test_imitation_pools_the_history_apart_from_language():

@@ -62,8 +62,9 @@ def test_corrupted_or_mismatched_runs_are_refused(tiny_run, encoder, tmp_path):
     (bad / "config.json").write_text("{oops")
     with pytest.raises(RunError, match="config.json: corrupted"):
         Policy.load(bad, encoder=encoder)
-    with pytest.raises(RunError, match="different state"):
-        Policy.load(tiny_run, encoder=encoder, state_names=state_names()[:-3])
+    other_world = tuple(n for n in state_names() if not n.startswith("book_"))  # a desk without the book
+    with pytest.raises(RunError, match="a state this world does not have \\(book_x, book_y, book_z of its 56"):
+        Policy.load(tiny_run, encoder=encoder, state_names=other_world)
     with pytest.raises(RunError, match="not a run directory"):
         Policy.load(tmp_path / "nowhere", encoder=encoder)
 
@@ -98,7 +99,7 @@ def test_without_retrieval_the_model_sees_the_words_said(tiny_run, encoder, sim)
 
 def test_wrong_or_non_finite_states_are_refused_by_name(policy, tiny_runs, encoder, sim):
     policy.set_instruction(next(e.text for e in policy.index.exemplars if e.kind == "instruction"))
-    with pytest.raises(ValueError, match=r"state_dim 56 .*got shape \(10,\)"):
+    with pytest.raises(ValueError, match=rf"state_dim {len(state_names())} .*got shape \(10,\)"):
         policy.act(np.zeros(10), z=[0.5, 0.0])
     state = sim.state().copy()
     state[3] = np.nan

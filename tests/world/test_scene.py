@@ -1,7 +1,8 @@
+import mujoco
 import numpy as np
 
 from lilac.world.objects import MARBLES
-from lilac.world.sim import STATE_OBJECTS, state_names
+from lilac.world.sim import ORIENTED_OBJECTS, STATE_OBJECTS, state_names
 
 FREE = ("paper_ball", "blue_marker", "red_marker", "book", "shelf_book", "yellow_cup", "green_cup", *MARBLES)
 # Resting contacts that belong to the scene: marbles lie in the cup and on each other.
@@ -10,7 +11,8 @@ ALLOWED = {frozenset(("yellow_cup", m)) for m in MARBLES} | {frozenset((a, b)) f
 
 def test_state_names_are_unique_and_match_the_state(sim):
     names = state_names()
-    assert len(names) == len(set(names)) == 7 + 3 + 3 + 1 + 3 * len(STATE_OBJECTS)
+    axes = sum(len(a) for a in ORIENTED_OBJECTS.values())
+    assert len(names) == len(set(names)) == 7 + 3 + 3 + 1 + 3 * len(STATE_OBJECTS) + 3 * axes
     sim.reset(0)
     assert sim.state().shape == (len(names),)
     assert names[:3] == ("joint1", "joint2", "joint3") and names[14:17] == (
@@ -18,6 +20,28 @@ def test_state_names_are_unique_and_match_the_state(sim):
         "paper_ball_y",
         "paper_ball_z",
     )
+
+
+def test_the_state_shows_how_a_free_object_is_turned(sim):
+    names = state_names()
+    sim.reset(0)
+    adr = sim.model.joint("book").qposadr[0]
+
+    def axes_after(quat):
+        sim.data.qpos[adr + 3 : adr + 7] = quat
+        mujoco.mj_kinematics(sim.model, sim.data)
+        state = dict(zip(names, sim.state(), strict=True))
+        return [[state[f"book_{a}axis_{c}"] for c in "xyz"] for a in "xy"]
+
+    h = np.sqrt(0.5)
+    # Flat, turned -90 degrees about z (as it starts): its width (x) along -y, its height (y) along +x.
+    np.testing.assert_allclose(axes_after([h, 0, 0, -h]), [[0, -1, 0], [1, 0, 0]], atol=1e-9)
+    # Then stood on its spine edge (a further +90 degrees about the base's x): the width points down.
+    stood = np.zeros(4)
+    mujoco.mju_mulQuat(stood, np.array([h, h, 0, 0]), np.array([h, 0, 0, -h]))
+    np.testing.assert_allclose(axes_after(stood), [[0, 0, -1], [1, 0, 0]], atol=1e-9)
+    cup = dict(zip(names, sim.state(), strict=True))
+    assert abs(cup["yellow_cup_zaxis_z"] - 1) < 0.01  # a cup at rest stands upright
 
 
 def test_reset_is_deterministic_and_seeds_differ(sim):

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import warnings
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -133,6 +135,16 @@ class Dataset:
     def episode_slice(self, episode: dict) -> slice:
         start = int(np.searchsorted(self.episode_index, episode["episode_index"]))
         return slice(start, start + episode["length"])
+
+    def with_state(self, names: Sequence[str]) -> Dataset:
+        """The same frames with only these state entries, in this order (what a model is given)."""
+        position = {n: i for i, n in enumerate(self.state_names)}
+        missing = [n for n in names if n not in position]
+        if missing:
+            raise ValueError(f"{self.root}: its state has no {', '.join(missing[:5])}")
+        info = copy.deepcopy(self.info)
+        info["features"]["observation.state"].update(names=list(names), shape=[len(names)])
+        return replace(self, info=info, states=self.states[:, [position[n] for n in names]])
 
     def fingerprint(self) -> str:
         """A digest of the content (frames, actions, language), the same wherever the dataset lives."""

@@ -31,7 +31,7 @@ class ImitationPolicy(nn.Module):
         super().__init__()
         self.config = config
         m = config.hidden
-        self.state_encoder = StateEncoder(config.state_dim, m, config.hand_relative)
+        self.state_encoder = StateEncoder(config.state_dim, m, config.hand_relative, config.positions)
         self.register_buffer("positions", sinusoidal_positions(config.history, m), persistent=False)
         layer = nn.TransformerEncoderLayer(
             m, config.heads, 4 * m, dropout=0.0, activation="gelu", batch_first=True, norm_first=True

@@ -5,6 +5,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from lilac.models.config import OBJECTS_FROM
+
 
 def mlp(inputs: int, hidden: int, outputs: int) -> nn.Sequential:
     """The paper's two-layer MLP: Linear -> GELU -> Linear."""
@@ -12,12 +14,12 @@ def mlp(inputs: int, hidden: int, outputs: int) -> nn.Sequential:
 
 
 HAND = slice(7, 10)  # the state's TCP position (ee_x, ee_y, ee_z)
-OBJECTS_FROM = 14  # the state's object positions start here, xyz each (``lilac.world.sim.state_names``)
 
 
-def hand_relative(state: torch.Tensor) -> torch.Tensor:
-    """The state with each object's position relative to the hand appended (base-frame axes)."""
-    objects = state[:, OBJECTS_FROM:].reshape(state.shape[0], -1, 3)
+def hand_relative(state: torch.Tensor, positions: int) -> torch.Tensor:
+    """The state with each of its ``positions`` objects' position relative to the hand appended
+    (base-frame axes)."""
+    objects = state[:, OBJECTS_FROM : OBJECTS_FROM + 3 * positions].reshape(state.shape[0], positions, 3)
     return torch.cat([state, (objects - state[:, None, HAND]).flatten(1)], dim=1)
 
 
@@ -29,17 +31,19 @@ class StateEncoder(nn.Module):
     that difference itself from a few dozen demonstrations.
     """
 
-    def __init__(self, state_dim: int, hidden: int, relative: bool = False):
+    def __init__(self, state_dim: int, hidden: int, relative: bool = False, positions: int | None = None):
         super().__init__()
-        if relative and (state_dim - OBJECTS_FROM) % 3:
-            raise ValueError(f"a {state_dim}-d state has no xyz triples after its first {OBJECTS_FROM} entries")
-        self.relative = relative
-        inputs = state_dim + (state_dim - OBJECTS_FROM if relative else 0)
+        if positions is None:  # every entry after the gripper is a position
+            if relative and (state_dim - OBJECTS_FROM) % 3:
+                raise ValueError(f"a {state_dim}-d state has no xyz triples after its first {OBJECTS_FROM} entries")
+            positions = (state_dim - OBJECTS_FROM) // 3
+        self.relative, self.positions = relative, positions
+        inputs = state_dim + (3 * positions if relative else 0)
         self.norm = nn.BatchNorm1d(inputs)
         self.mlp = mlp(inputs, hidden, hidden)
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
-        return self.mlp(self.norm(hand_relative(state) if self.relative else state))
+        return self.mlp(self.norm(hand_relative(state, self.positions) if self.relative else state))
 
 
 class FiLMGenerator(nn.Module):

@@ -30,7 +30,7 @@ class LatentActionModel(nn.Module):
         self.config = config
         self.gated = config.kind == "lilac"
         m, k, d = config.hidden, config.action_dim, config.latent_dim
-        self.state_encoder = StateEncoder(config.state_dim, m, config.hand_relative)
+        self.state_encoder = StateEncoder(config.state_dim, m, config.hand_relative, config.positions)
         self.film = FiLMGenerator(config.language_dim, m)
         self.bias = nn.Parameter(torch.zeros(m))  # what alpha = 0 puts in place of the state
         self.projection = mlp(m, m, k * d)

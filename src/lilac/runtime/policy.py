@@ -38,7 +38,15 @@ UNIT_SPEED = 0.02  # per tick, for runs trained on unit-length actions (the orig
 
 
 class Policy(UtteranceStack):
-    def __init__(self, config: dict, model, index: ExemplarIndex, run: Path, retrieval: bool = True):
+    def __init__(
+        self,
+        config: dict,
+        model,
+        index: ExemplarIndex,
+        run: Path,
+        retrieval: bool = True,
+        state_names: tuple[str, ...] | None = None,
+    ):
         super().__init__()
         self.config, self.model, self.index, self.run = config, model, index, run
         self.retrieval = retrieval
@@ -52,6 +60,10 @@ class Policy(UtteranceStack):
         # LILA and imitation never saw a correction in training; an ablation may still push them.
         self.takes_corrections = self.kind == "lilac"
         self._cache: tuple | None = None  # (utterance, gamma, beta, alpha), valid while it is current
+        # The world's state in, the run's entries out (a run may have been given only some of them).
+        self.state_names = tuple(state_names or config["state_names"])
+        position = {n: i for i, n in enumerate(self.state_names)}
+        self._columns = np.array([position[n] for n in config["state_names"]])
 
     @classmethod
     def load(
@@ -62,7 +74,8 @@ class Policy(UtteranceStack):
         retrieval: bool = True,
         objects=None,
     ) -> Policy:
-        """Load a run; ``state_names`` defaults to this world's, and must match the run's; ``objects``
+        """Load a run; ``state_names`` (what ``act`` is given) default to this world's, and must hold
+        every one the run was trained on; ``objects``
         (the scene's ``SceneObject``s) default to the simulated desk's."""
         if state_names is None:
             from lilac.world.sim import state_names as world_state_names
@@ -83,7 +96,7 @@ class Policy(UtteranceStack):
 
             objects = desk_objects()
         index = ExemplarIndex(exemplars, embeddings, encoder, objects=objects)
-        return cls(config, model, index, Path(run), retrieval)
+        return cls(config, model, index, Path(run), retrieval, state_names)
 
     # --- language: the stack -----------------------------------------------------------------
     def set_instruction(self, text: str) -> Match:
@@ -209,7 +222,7 @@ class Policy(UtteranceStack):
     def _checked_states(self, states, ndim: int) -> np.ndarray:
         """``states`` as float32, refused with the run's expectation when its size is wrong or a value
         is NaN or infinite (a model would turn either into a silent nonsense action)."""
-        names = self.config["state_names"]
+        names = self.state_names
         shape = "(state_dim,) state" if ndim == 1 else "(T, state_dim) history of recent states"
         try:
             states = np.asarray(states, dtype=np.float32)
@@ -223,7 +236,7 @@ class Policy(UtteranceStack):
         bad = np.flatnonzero(~np.isfinite(states).all(axis=tuple(range(ndim - 1))))
         if bad.size:
             raise ValueError(f"the state has NaN or infinite values: {', '.join(names[i] for i in bad[:5])}")
-        return states
+        return states[..., self._columns]
 
     def _imitate(self, history) -> np.ndarray:
         history = self._checked_states(history, ndim=2)

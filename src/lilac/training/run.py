@@ -123,7 +123,8 @@ def read_config(run: str | Path) -> dict:
 
 
 def load(run: str | Path, state_names: tuple[str, ...] | None = None):
-    """(config dict, model in eval mode, exemplar list, embeddings); refuses a run for another world."""
+    """(config dict, model in eval mode, exemplar list, embeddings); refuses a run whose state names
+    are not all among ``state_names`` (the world's: a run may have been given only some)."""
     from safetensors.torch import load_file
 
     from lilac.language.retrieval import Exemplar
@@ -132,10 +133,11 @@ def load(run: str | Path, state_names: tuple[str, ...] | None = None):
 
     run = Path(run)
     config = read_config(run)
-    if state_names is not None and tuple(config["state_names"]) != tuple(state_names):
+    missing = [] if state_names is None else sorted(set(config["state_names"]) - set(state_names))
+    if missing:
         raise RunError(
-            f"{run}: trained on a different state ({len(config['state_names'])} names) than this world's "
-            f"({len(state_names)}); retrain it"
+            f"{run}: trained on a state this world does not have ({', '.join(missing[:3])}"
+            f"{' ...' if len(missing) > 3 else ''} of its {len(config['state_names'])} names); retrain it"
         )
     model_config = ModelConfig(**config["model"])
     model = ImitationPolicy(model_config) if model_config.kind == "imitation" else LatentActionModel(model_config)

@@ -21,7 +21,7 @@ import torch
 from torch import nn
 
 from lilac.data.dataset import combine
-from lilac.models.config import ModelConfig
+from lilac.models.config import OBJECTS_FROM, ModelConfig
 from lilac.training import run as run_dir
 from lilac.training.samples import build_samples, normalise, normaliser, split_episodes
 
@@ -55,13 +55,16 @@ class TrainConfig:
     hand_relative: bool = True
     """Append each object's position relative to the hand to the state features (the paper: absolute
     only; measured better in the study, docs/study.md)."""
+    object_axes: bool = False
+    """Give the model the free objects' orientation axes that the state holds, not only positions (as
+    the paper); no better in the study (docs/study.md)."""
     threads: int = 1
     """Torch threads. The models are small: a second thread mostly waits (on shared cores, 20x slower)."""
 
 
 # The paper's training (section 5; and this package's first release): a correction's space keeps
 # both free columns, absolute state features only. ``lilac train --preset paper``.
-PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False}
+PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False, "object_axes": False}
 PRESETS: dict[str, TrainConfig] = {"lilac": TrainConfig(), "paper": replace(TrainConfig(), **PAPER)}
 
 
@@ -127,6 +130,12 @@ def train(
         return _train(data_dir, staging, config, encoder, progress)
 
 
+def is_orientation(name: str) -> bool:
+    """Whether a state entry is a component of an object's orientation axis (``book_xaxis_y``;
+    ``lilac.world.sim.state_names``), not a position."""
+    return name[:-1].endswith("axis_") and name[-1] in "xyz"
+
+
 def check_config(config: TrainConfig) -> None:
     """Refuse settings that cannot train, before any data is read."""
     wrong = [
@@ -158,6 +167,9 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     data = combine(roots)
     if not data.episodes:
         raise ValueError(f"{', '.join(map(str, roots))}: no episodes to train on")
+    fingerprint = data.fingerprint()
+    names = [n for n in data.state_names if config.object_axes or not is_orientation(n)]
+    data = data.with_state(names)
     if encoder is None:
         from lilac.language.encoder import CachedEncoder, SentenceEncoder
 
@@ -175,6 +187,7 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
         latent_dim=config.latent_dim,
         correction_axes=config.correction_axes if config.model != "imitation" else None,
         hand_relative=config.hand_relative,
+        positions=(len(names) - OBJECTS_FROM - sum(map(is_orientation, names))) // 3,
     )
     samples = build_samples(data, index, model_config.history)
     train_eps, val_eps = split_episodes(data, config.val_episodes, config.seed)
@@ -270,7 +283,7 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
         "val_episodes": sorted(val_eps),
         "dataset": {
             "path": str(roots[0].resolve()) if len(roots) == 1 else [str(r.resolve()) for r in roots],
-            "fingerprint": data.fingerprint(),
+            "fingerprint": fingerprint,
         },
     }
     run_dir.save(

@@ -41,6 +41,12 @@ STATE_OBJECTS = (
     "bowl",
 )
 _SITES = {"drawer_knob", "bookshelf_slot"}
+
+# Free objects whose orientation follows their positions in the state: the body axes (base-frame
+# unit vectors) that the shape tells apart. Two fix a box; a cylinder has only its own; a ball
+# (the paper ball) none. A held book turns in the pinch under its own weight, and what lines it up
+# with the slot depends on how far it has turned.
+ORIENTED_OBJECTS = {"blue_marker": "z", "red_marker": "z", "book": "xy", "yellow_cup": "z", "green_cup": "z"}
 _FIXTURES = {
     "trash_bin": L.TRASH_BIN,
     "pen_shelf": L.PEN_SHELF,
@@ -68,6 +74,7 @@ def state_names() -> tuple[str, ...]:
     names = [f"joint{i}" for i in range(1, 8)]
     names += ["ee_x", "ee_y", "ee_z", "ee_roll", "ee_pitch", "ee_yaw", "gripper_opening"]
     names += [f"{obj}_{axis}" for obj in STATE_OBJECTS for axis in "xyz"]
+    names += [f"{obj}_{axis}axis_{c}" for obj, axes in ORIENTED_OBJECTS.items() for axis in axes for c in "xyz"]
     return tuple(names)
 
 
@@ -248,4 +255,7 @@ class DeskSim:
         pos, rot = self.tcp_pose()
         parts = [self.data.qpos[self.controller.qpos_adr], pos, relative_euler(rot), [self.gripper_opening()]]
         parts += [self.position(name) for name in STATE_OBJECTS]
+        for name, axes in ORIENTED_OBJECTS.items():
+            rotation = self.data.body(name).xmat.reshape(3, 3)
+            parts += [rotation[:, "xyz".index(axis)] for axis in axes]
         return np.concatenate(parts).astype(np.float64)
