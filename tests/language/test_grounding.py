@@ -143,3 +143,11 @@ def test_more_ways_to_say_an_act(grounded):
     assert grounded.match("take back that correction").act == "undo"
     assert grounded.match("give me a clean slate").act == "restart"
     assert grounded.match("move to the empty spot on the shelf").meaning == "bookshelf"  # the slot is a spot
+
+
+def test_an_act_said_with_a_direction_word_wins_only_when_it_outscores_every_correction(grounded):
+    assert grounded.match("drop that last change").act == "undo"  # "drop" is also down
+    assert grounded.match("go back to how the task was at first").act == "restart"
+    for text, meaning in [("go back a bit", "backward"), ("drop it down a little", "down")]:
+        m = grounded.match(text)
+        assert m.act == "correction" and m.meaning == meaning

@@ -25,7 +25,9 @@ Three ways in, however the act is phrased:
 3. a vote of the nearest examples over sentence embeddings of the tune split's act phrasings
    (``lilac.data.heldout``): the utterance is an act when its nearest act example is at least
    ``MIN_SIMILARITY`` close and not farther than the best instruction or correction exemplar by
-   more than ``-MARGIN``, and it names no direction ("go back a bit" is a correction).
+   more than ``-MARGIN``; when it names a direction, the act example must also outscore
+   retrieval's best entry, support and direction agreement included ("go back a bit" is a
+   correction, "go back to what you were doing" an undo).
 
 An utterance that names a scene object is never an act, and one that names a thing not in the scene
 is refused before acts are considered (``retrieval``). Everything else is an instruction or a
@@ -44,6 +46,7 @@ ACTS = ("instruction", "correction", *ACT_NAMES)
 MIN_SIMILARITY = 0.45  # chosen on the tune split, leave-one-out (docs/language.md)
 MARGIN = -0.05
 VOTES = 3  # the act is a similarity-weighted vote of the 3 nearest act examples
+DIRECTED_MARGIN = 0.0  # chosen on the tune split with the cue words off, writer by writer (docs/language.md)
 
 _PATTERNS = {
     "undo": "|".join([
@@ -136,9 +139,16 @@ class ActClassifier:
         return other
 
     def classify(
-        self, text: str, vector: np.ndarray, best_exemplar: float, directed: bool, named_objects: bool
+        self,
+        text: str,
+        vector: np.ndarray,
+        best_exemplar: float,
+        directed: bool,
+        named_objects: bool,
+        best_score: float,
     ) -> tuple[str | None, float]:
-        """(act or None, similarity of the nearest act example)."""
+        """(act or None, similarity of the nearest act example). ``best_exemplar`` is the nearest
+        exemplar's cosine, ``best_score`` retrieval's best score (support and agreement included)."""
         if named_objects:
             return None, 0.0
         cued = cue_act(text, directed)
@@ -147,7 +157,11 @@ class ActClassifier:
         sims = self.vectors @ vector
         top = np.argsort(-sims)[:VOTES]
         similarity = float(sims[top[0]])
-        if directed or similarity < MIN_SIMILARITY or similarity < best_exemplar + MARGIN:
+        if similarity < MIN_SIMILARITY or similarity < best_exemplar + MARGIN:
+            return None, similarity
+        # A direction word makes a correction likely, not certain ("go back to what you were doing",
+        # "I mixed up my directions, go the other way"): the act must then outscore every correction.
+        if directed and similarity < best_score + DIRECTED_MARGIN:
             return None, similarity
         votes: dict[str, float] = {}
         for i in top:

@@ -249,7 +249,9 @@ class ExemplarIndex:
                 reason = self.grounder.refusal(missing)
                 return Match(cleaned, "none", None, float(cosine[top[0]]), False, None, reason=reason)
         objects = grounding.objects if grounding is not None else frozenset()  # judged: synonyms included
-        act, act_similarity = self.acts.classify(corrected, vector, float(cosine.max()), directed, bool(objects))
+        act, act_similarity = self.acts.classify(
+            corrected, vector, float(cosine.max()), directed, bool(objects), float(scores[top[0]])
+        )
         if act:
             return Match(cleaned, act, None, act_similarity, True, None)
         best, score = self.exemplars[int(top[0])], float(scores[top[0]])
