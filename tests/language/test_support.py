@@ -76,5 +76,6 @@ def test_the_tune_split_is_the_default_support_and_each_item_knows_its_writer():
         "tune_4",
         "tune_5",
         "tune_6",
+        "tune_7",
     }
     assert {p.source for p in paraphrases("test")} == {"test"}
