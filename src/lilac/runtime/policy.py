@@ -74,9 +74,9 @@ class Policy(UtteranceStack):
         retrieval: bool = True,
         objects=None,
     ) -> Policy:
-        """Load a run; ``state_names`` (what ``act`` is given) default to this world's, and must hold
-        every one the run was trained on; ``objects``
-        (the scene's ``SceneObject``s) default to the simulated desk's."""
+        """Load a run; ``state_names`` (what ``act`` is given) default to this world's and must hold
+        every one the run was trained on; ``objects`` (the scene's ``SceneObject``s) default to the
+        simulated desk's."""
         if state_names is None:
             from lilac.world.sim import state_names as world_state_names
 

@@ -47,6 +47,7 @@ _SITES = {"drawer_knob", "bookshelf_slot"}
 # (the paper ball) none. A held book turns in the pinch under its own weight, and what lines it up
 # with the slot depends on how far it has turned.
 ORIENTED_OBJECTS = {"blue_marker": "z", "red_marker": "z", "book": "xy", "yellow_cup": "z", "green_cup": "z"}
+
 _FIXTURES = {
     "trash_bin": L.TRASH_BIN,
     "pen_shelf": L.PEN_SHELF,
