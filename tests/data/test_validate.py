@@ -47,8 +47,9 @@ def test_state_names_that_differ_from_the_world(broken_copy):
 def test_nan_in_a_frame(broken_copy):
     path = broken_copy / schema.data_path(1)
     states = pq.read_table(path).column("observation.state").combine_chunks().flatten().to_numpy().copy()
-    states[56 * 2 + 5] = np.nan
-    _rewrite(path, **{"observation.state": pa.FixedSizeListArray.from_arrays(states.astype(np.float32), 56)})
+    width = len(state_names())
+    states[width * 2 + 5] = np.nan
+    _rewrite(path, **{"observation.state": pa.FixedSizeListArray.from_arrays(states.astype(np.float32), width)})
     (line,) = _problems(broken_copy)
     assert line == "episode 1: observation.state has NaN/inf in 1 frame(s), first at frame 2"
 
