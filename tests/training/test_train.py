@@ -10,8 +10,8 @@ from lilac.cli import main
 from lilac.data.dataset import combine, load
 from lilac.runtime.policy import Policy
 from lilac.training.run import RunError, read_config
-from lilac.training.train import TrainConfig, is_orientation, train
-from lilac.world.sim import STATE_OBJECTS, state_names
+from lilac.training.train import TrainConfig, train
+from lilac.world.sim import STATE_OBJECTS, is_orientation, state_names
 
 QUICK = TrainConfig(epochs=1, val_episodes=2)
 

@@ -130,12 +130,6 @@ def train(
         return _train(data_dir, staging, config, encoder, progress)
 
 
-def is_orientation(name: str) -> bool:
-    """Whether a state entry is a component of an object's orientation axis (``book_xaxis_y``;
-    ``lilac.world.sim.state_names``), not a position."""
-    return name[:-1].endswith("axis_") and name[-1] in "xyz"
-
-
 def check_config(config: TrainConfig) -> None:
     """Refuse settings that cannot train, before any data is read."""
     wrong = [
@@ -167,6 +161,8 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
     data = combine(roots)
     if not data.episodes:
         raise ValueError(f"{', '.join(map(str, roots))}: no episodes to train on")
+    from lilac.world.sim import is_orientation
+
     fingerprint = data.fingerprint()
     names = [n for n in data.state_names if config.object_axes or not is_orientation(n)]
     data = data.with_state(names)

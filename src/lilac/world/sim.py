@@ -79,6 +79,12 @@ def state_names() -> tuple[str, ...]:
     return tuple(names)
 
 
+def is_orientation(name: str) -> bool:
+    """Whether a state entry is a component of an object's orientation axis (``book_xaxis_y``), not a
+    position: what ``lilac train --no-object-axes`` leaves out, of this desk's state or a site's."""
+    return name[:-1].endswith("axis_") and name[-1] in "xyz"
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
