@@ -30,16 +30,22 @@ from lilac.world.vocabulary import desk_objects
 
 
 def encoder_forward_ms(encoder: SentenceEncoder, texts: list[str], repeats: int = 3) -> dict:
-    """Median ms to encode one utterance: the direct BERT forward in use, and transformers' own."""
+    """Median ms to encode one utterance: the direct BERT forward in use, on one thread and on the
+    threads a new utterance gets (``utterance_threads``), and transformers' own on one thread."""
     direct = encoder._forward
     out = {}
-    for name, forward in (("direct", direct), ("transformers", None)):
+    runs = (
+        ("direct", direct, 1),
+        (f"direct_{encoder.utterance_threads}_threads", direct, None),
+        ("transformers", None, 1),
+    )
+    for name, forward, threads in runs:
         encoder._forward = forward
         times = []
         for _ in range(repeats):
             for text in texts:
                 start = time.perf_counter()
-                encoder.encode([text])
+                encoder.encode([text], threads or encoder.utterance_threads)
                 times.append(time.perf_counter() - start)
         out[f"encode_ms_median_{name}"] = round(1000 * float(np.median(times)), 2)
     encoder._forward = direct
@@ -49,7 +55,7 @@ def encoder_forward_ms(encoder: SentenceEncoder, texts: list[str], repeats: int 
 def main() -> None:
     import torch
 
-    torch.set_num_threads(1)  # as Policy.load sets it: the runtime encodes on one thread
+    torch.set_num_threads(1)  # as Policy.load sets it; a new utterance is encoded on ``utterance_threads``
     start = time.perf_counter()
     encoder = SentenceEncoder()
     load_s = time.perf_counter() - start

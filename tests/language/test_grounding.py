@@ -151,3 +151,23 @@ def test_an_act_said_with_a_direction_word_wins_only_when_it_outscores_every_cor
     for text, meaning in [("go back a bit", "backward"), ("drop it down a little", "down")]:
         m = grounded.match(text)
         assert m.act == "correction" and m.meaning == meaning
+
+
+def test_nouns_that_name_no_desk_object_are_not_looked_for(grounded):
+    assert grounded.match("okay scrap this").act == "undo"  # the verb, not a scrap of paper
+    for text in ("tug it towards you", "turn it as if tightening a bolt", "lower the jaws of the gripper a bit"):
+        assert grounded.match(text).accepted, text  # a verb, a comparison, a part of the robot
+    m = grounded.match("give the drawer a good pull")  # the event of a light verb
+    assert m.accepted and m.objects == ["drawer"]
+
+
+def test_a_scene_colour_lets_a_looser_name_resolve_and_absent_things_stay_refused(grounded):
+    assert grounded.match("move to the green tumbler").meaning == "green cup"
+    assert grounded.match("the white dish").objects == ["bowl"]
+    m = grounded.match("put the red block on the blue folder")
+    assert not m.accepted and "red block" in m.reason
+
+
+def test_what_is_said_not_to_be_meant_counts_against_every_meaning_that_involves_it(grounded):
+    assert grounded.match("not the bin, the paper").meaning == "paper"  # not the clean-trash instruction
+    assert grounded.match("the marker, not the tin").kind == "referential"

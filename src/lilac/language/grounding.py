@@ -7,10 +7,12 @@ English pipeline tags the words and finds compounds ("salt shaker"), then
    narrowed by a colour before it ("the green cup") or widened by "other" ("the other cup");
    a colour alone names objects of that colour ("no, the blue one");
 2. every other noun that is not one of the robot's own words (``NON_OBJECT_NOUNS``: its hand,
-   directions, amounts) is a candidate thing; the sentence encoder decides whether it names a
-   physical thing at all (a vote of its nearest example words, ``THING_EXAMPLES`` from the tune
-   split vs the robot's words) and, if so, whether it is close enough to a scene term to be that
-   object by another name (``SYNONYM_SIMILARITY``);
+   directions, amounts) and that the parse does not show naming nothing here (a noun said as a
+   verb, a comparison, a light verb's event, a part of the robot) is a candidate thing; the
+   sentence encoder decides whether it names a physical thing at all (a vote of its nearest
+   example words, ``THING_EXAMPLES`` from the tune split vs the robot's words) and, if so, whether
+   it is close enough to a scene term to be that object by another name (``SYNONYM_SIMILARITY``;
+   looser, ``COLOURED_SYNONYM_SIMILARITY``, when a colour said with it fits scene objects);
 3. anything left is not on the desk: the utterance is refused, naming it.
 
 The scene is an input (a list of ``SceneObject``), never the desk itself.
@@ -34,8 +36,11 @@ NON_OBJECT_NOUNS = frozenset(
     beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift
     centimetre inch couple base task plan sec second minute degree axis stack thing command mess mistake""".split()
 )
+# The robot's own body: what a part "of" them names is the robot too ("the nose of the gripper").
+ROBOT_NOUNS = frozenset("gripper hand finger wrist arm robot".split())
 GENERIC = frozenset("one ones thing things".split())  # "the blue one", "the orange thing"
 NEGATIONS = frozenset({"not", "n't"})
+PRONOUN_OBJECTS = frozenset("it them that this those all everything".split())  # "scrap that", "tug it"
 # Words for things that are not on the desk, from the tune split's out-of-scene items.
 THING_EXAMPLES = tuple(
     """basket tray banana cereal sink bottle ketchup eggs fridge saucepan oven board glass coaster juice
@@ -46,6 +51,11 @@ THING_EXAMPLES = tuple(
     strawberries roses flowerpot seeds soil rake leaves wheelbarrow knife glove""".split()
 )
 SYNONYM_SIMILARITY = 0.75  # encoder cosine above which an unknown noun is taken for a scene term
+# ... and when a colour said with it fits scene objects ("the yellow beaker", "the black basket"):
+# the colour has narrowed what it can be, so a looser name suffices. On the tune split nouns said
+# with a scene colour score 0.52-0.77 to that object when they name it, 0.26-0.33 when they name
+# something absent ("the red block", "the black tray"); docs/language.md.
+COLOURED_SYNONYM_SIMILARITY = 0.45
 THING_VOTES = 3  # nearest example words voting on "is this a thing?"
 
 
@@ -77,12 +87,44 @@ def _describes_a_scene_object(token, covered: list[bool]) -> bool:
     )
 
 
+def _used_as_verb(token) -> bool:
+    """A word tagged as a noun but said as a verb: it takes an object or a particle and has no
+    determiner or modifier ("scrap that", "tug it open", "nose down a bit", "bin the paper")."""
+    if any(c.dep_ in ("det", "poss", "amod", "compound", "nummod") for c in token.children):
+        return False
+    return any(c.dep_ in ("dobj", "obj", "prt", "dative") for c in token.children) or _pronoun_follows(token)
+
+
+def _pronoun_follows(token) -> bool:
+    return token.i + 1 < len(token.doc) and token.nbor(1).lower_ in PRONOUN_OBJECTS
+
+
+def _refers_to_nothing(token) -> bool:
+    """A noun that names no thing in the scene although it names a thing: a comparison ("like a
+    screw going in"), the event of a light verb ("give the plant a drink", "give it a tug"), or a
+    part of the robot ("the nose of the gripper", "the gripper's nose")."""
+    if any(a.lower_ in ("like", "as") and a.pos_ in ("ADP", "SCONJ") for a in token.ancestors):
+        return True
+    head = token.head
+    if (
+        token.dep_ == "dobj"
+        and head.lemma_ in ("give", "take", "have")
+        and any(c.dep_ == "dative" for c in head.children)
+    ):
+        return True
+    return any(c.dep_ == "poss" and c.lemma_.lower() in ROBOT_NOUNS for c in token.children) or any(
+        c.dep_ == "prep" and c.lower_ == "of" and any(g.lemma_.lower() in ROBOT_NOUNS for g in c.children)
+        for c in token.children
+    )
+
+
 @dataclass(frozen=True)
 class Mention:
     text: str  # as said: "the purple basket" -> "purple basket"
     objects: tuple[str, ...]  # names of the scene objects it fits; empty: not in the scene
     other: bool = False  # "the other cup": the fitting objects except the one in force
     describes: bool = False  # it only tells another mention apart: "the cup with the marbles"
+    negated: bool = False  # said as the one not meant: "the green cup, not the yellow"
 
 
 @dataclass
@@ -98,6 +140,11 @@ class Grounding:
         """What it names: "the cup with the marbles" names the cup, the marbles only say which cup."""
         named = [m for m in self.mentions if not m.describes] or self.mentions
         return frozenset(o for m in named for o in m.objects)
+
+    @property
+    def negated(self) -> frozenset[str]:
+        """What it says is not meant, "not the bin", unless it is also named as meant."""
+        return frozenset(o for m in self.mentions if m.negated for o in m.objects) - self.objects
 
     @property
     def missing(self) -> Mention | None:
@@ -152,7 +199,10 @@ class SceneGrounder:
         while i < len(doc):
             starting = self._terms_from.get(lem[i], ())
             hit = next((kv for kv in starting if tuple(lem[i : i + len(kv[0])]) == kv[0]), None)
-            if hit is None or (len(hit[0]) == 1 and doc[i].pos_ == "VERB"):  # "scrap every correction": no scrap
+            # "scrap every correction", "scrap that": the verb, not a scrap of paper ("bin the paper"
+            # still names the bin: its object is the thing that goes in)
+            verb = doc[i].pos_ == "VERB" or (_used_as_verb(doc[i]) and _pronoun_follows(doc[i]))
+            if hit is None or (len(hit[0]) == 1 and verb):
                 i += 1
                 continue
             key, names = hit
@@ -195,8 +245,16 @@ class SceneGrounder:
                 and (word not in COLOURS or self._colour_names_a_thing(doc, j))
                 and not (token.dep_ == "compound" and token.head.pos_ in ("NOUN", "PROPN"))
                 and not _describes_a_scene_object(token, covered)
+                and not _used_as_verb(token)
+                and not _refers_to_nothing(token)
             ):
-                modifiers = [t.text.lower() for t in token.children if t.dep_ in ("compound", "amod") and t.i < j]
+                # A scene term modifying it does not make it a thing ("the little cabinet open"
+                # parses "open" as a noun): only its own words are judged.
+                modifiers = [
+                    t.text.lower()
+                    for t in token.children
+                    if t.dep_ in ("compound", "amod") and t.i < j and not covered[t.i]
+                ]
                 grounding.unknown.append(" ".join(modifiers + [token.text.lower()]))
         for k, h in enumerate(heads):
             prep = doc[h].head
@@ -206,10 +264,12 @@ class SceneGrounder:
         for j in (j for j, t in enumerate(doc) if t.lower_ in NEGATIONS):
             k = next((span[i] for i in range(j + 1, len(doc)) if span[i] >= 0), None)
             if k is not None and len(grounding.mentions) > 1:
-                grounding.mentions[k] = replace(grounding.mentions[k], describes=True)
+                grounding.mentions[k] = replace(grounding.mentions[k], describes=True, negated=True)
         # A verb inside an object's name ("felt tip" parses as "felt" acting on "tip") acts on nothing.
         grounding.acts_on = any(
-            t.dep_ in ("dobj", "obj") and t.head.pos_ == "VERB" and (span[t.i] < 0 or span[t.i] != span[t.head.i])
+            t.dep_ in ("dobj", "obj")
+            and (t.head.pos_ == "VERB" or _used_as_verb(t.head))
+            and (span[t.i] < 0 or span[t.i] != span[t.head.i])
             for t in doc
         )
         return grounding
@@ -233,13 +293,23 @@ class SceneGrounder:
             term_sims = self._term_vectors @ vector
             best = int(np.argmax(term_sims))
             colour = phrase.split()[0] if phrase.split()[0] in COLOURS else None
-            if float(term_sims[best]) >= SYNONYM_SIMILARITY:
+            coloured = [
+                k for k, names in enumerate(self._single_objects) if colour and colour in self._colours_of(names)
+            ]
+            if coloured and float(term_sims[coloured].max()) >= COLOURED_SYNONYM_SIMILARITY:
+                best = coloured[int(np.argmax(term_sims[coloured]))]
+                names = [n for n in self._single_objects[best] if self._by_name[n].colour == colour]
+                grounding.mentions.append(Mention(phrase, tuple(names)))
+            elif float(term_sims[best]) >= SYNONYM_SIMILARITY:
                 names = [n for n in self._single_objects[best] if colour is None or self._by_name[n].colour == colour]
                 grounding.mentions.append(Mention(phrase, tuple(names)))
             else:
                 grounding.mentions.append(Mention(phrase, ()))
         grounding.unknown = []
         return grounding
+
+    def _colours_of(self, names: list[str]) -> set[str | None]:
+        return {self._by_name[n].colour for n in names}
 
     def is_thing(self, vector: np.ndarray) -> bool:
         """A vote of the nearest example words: does this word name a physical thing?"""

@@ -16,7 +16,8 @@ Typos are fixed first (``spelling``); dialogue acts are recognised by pattern, b
 (before grounding: "pop it off the stack" is an undo, not a stack to look for), or after grounding
 by weaker cues and their nearest act examples (``acts``). The score of an exemplar is its cosine
 similarity plus the agreement of direction words (``keywords``) and of the scene objects both name
-(``OBJECT_BONUS``/``PENALTY``).
+(``OBJECT_BONUS``/``PENALTY``), less ``NEGATED_PENALTY`` when its meaning involves what the
+utterance says is not meant ("the paper, not the bin").
 """
 
 from __future__ import annotations
@@ -40,6 +41,9 @@ from lilac.language.support import best_per_exemplar, stand_ins, tune_support
 DEFAULT_THRESHOLD = 0.52
 OBJECT_BONUS = 0.15  # per unit of overlap (Jaccard) between the objects utterance and exemplar name
 OBJECT_PENALTY = 0.15  # both name objects, none the same
+# Said not to be meant ("the paper, not the bin"): an entry whose meaning involves it contradicts
+# the words, so it must lose to any fitting entry (chosen on the tune split, docs/language.md).
+NEGATED_PENALTY = 0.3
 SHAPE_PENALTY = 0.2  # both name objects, one with a verb acting on something and the other without
 SUGGESTIONS = 3
 
@@ -177,6 +181,10 @@ class ExemplarIndex:
         self._key_sets, self._key_of = _distinct([direction_keys(texts[i], parsed[i]) for i in entries])
         self._object_sets, self._objects_of = _distinct([objects_of[i] for i in entries])
         self._names_objects = np.array([bool(objects_of[i]) for i in entries])
+        # What an entry's meaning involves: its own objects and its exemplar's ("the paper... into
+        # the bin" stands for an exemplar that names the bin even where its own parse hides it).
+        involved = [objects_of[i] | objects_of[t] for i, t in zip(entries, self._target, strict=True)]
+        self._involved_sets, self._involved_of = _distinct(involved)
         self._acts_on = np.array([bool(parsed[i] and parsed[i].acts_on) for i in entries])
 
     @contextmanager
@@ -198,6 +206,10 @@ class ExemplarIndex:
             bonus = bonus + np.array([object_agreement(objects, o) for o in self._object_sets])[self._objects_of]
             shapes_differ = self._names_objects & (self._acts_on != grounding.acts_on)
             bonus -= np.where(shapes_differ, SHAPE_PENALTY, 0.0)
+        negated = grounding.negated if grounding is not None else frozenset()
+        if negated:  # "the paper, not the bin": against every entry that names the bin
+            against = np.array([bool(o & negated) for o in self._involved_sets])[self._involved_of]
+            bonus = bonus - np.where(against, NEGATED_PENALTY, 0.0)
         score = cosine + bonus.astype(np.float32)
         if self._left_out is not None:
             score[self._source == self._left_out] = -np.inf
