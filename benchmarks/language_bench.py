@@ -30,22 +30,16 @@ from lilac.world.vocabulary import desk_objects
 
 
 def encoder_forward_ms(encoder: SentenceEncoder, texts: list[str], repeats: int = 3) -> dict:
-    """Median ms to encode one utterance: the direct BERT forward in use, on one thread and on the
-    threads a new utterance gets (``utterance_threads``), and transformers' own on one thread."""
+    """Median ms to encode one utterance: the direct BERT forward in use, and transformers' own."""
     direct = encoder._forward
     out = {}
-    runs = (
-        ("direct", direct, 1),
-        (f"direct_{encoder.utterance_threads}_threads", direct, None),
-        ("transformers", None, 1),
-    )
-    for name, forward, threads in runs:
+    for name, forward in (("direct", direct), ("transformers", None)):
         encoder._forward = forward
         times = []
         for _ in range(repeats):
             for text in texts:
                 start = time.perf_counter()
-                encoder.encode([text], threads or encoder.utterance_threads)
+                encoder.encode([text])
                 times.append(time.perf_counter() - start)
         out[f"encode_ms_median_{name}"] = round(1000 * float(np.median(times)), 2)
     encoder._forward = direct
@@ -55,7 +49,7 @@ def encoder_forward_ms(encoder: SentenceEncoder, texts: list[str], repeats: int 
 def main() -> None:
     import torch
 
-    torch.set_num_threads(1)  # as Policy.load sets it; a new utterance is encoded on ``utterance_threads``
+    torch.set_num_threads(1)  # as Policy.load sets it: the runtime encodes on one thread
     start = time.perf_counter()
     encoder = SentenceEncoder()
     load_s = time.perf_counter() - start

@@ -32,10 +32,7 @@ def default_model_path() -> Path:
 
 
 class SentenceEncoder:
-    def __init__(self, model_path: str | Path | None = None, max_tokens: int = 64, utterance_threads: int = 2):
-        """``utterance_threads``: torch threads while one new utterance is encoded (``encode_one``):
-        a person waits for it, and a long sentence takes nearly half the time on two
-        (docs/language.md, "Speed"); every other encoding keeps the process's setting."""
+    def __init__(self, model_path: str | Path | None = None, max_tokens: int = 64):
         os.environ.setdefault("HF_HUB_OFFLINE", "1")
         os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
         import torch
@@ -60,30 +57,24 @@ class SentenceEncoder:
         self._torch = torch
         self._forward = BertForward(self._model) if supports(self._model.config) else None
         self.max_tokens = max_tokens
-        self.utterance_threads = max(1, min(utterance_threads, os.cpu_count() or 1))
         self.dim = int(self._model.config.hidden_size)
         config = (self.path / "config.json").read_bytes()
         folder = self.path.parent.name if self.path.name == "model" else self.path.name
         self.name = f"{folder}-{hashlib.sha1(config).hexdigest()[:8]}"
 
-    def encode(self, texts: list[str], threads: int | None = None) -> np.ndarray:
-        """(len(texts), dim) unit vectors; ``threads``: torch threads for this call (None: as set)."""
+    def encode(self, texts: list[str]) -> np.ndarray:
+        """(len(texts), dim) unit vectors."""
         if not texts:
             return np.zeros((0, self.dim), np.float32)
         torch = self._torch
         batch = self._tokenizer(
             list(texts), padding=True, truncation=True, max_length=self.max_tokens, return_tensors="pt"
         )
-        before = torch.get_num_threads()
-        torch.set_num_threads(threads or before)
-        try:
-            with torch.inference_mode():
-                if self._forward is not None:
-                    tokens = self._forward(batch["input_ids"], batch["attention_mask"])
-                else:
-                    tokens = self._model(**batch).last_hidden_state
-        finally:
-            torch.set_num_threads(before)
+        with torch.inference_mode():
+            if self._forward is not None:
+                tokens = self._forward(batch["input_ids"], batch["attention_mask"])
+            else:
+                tokens = self._model(**batch).last_hidden_state
         mask = batch["attention_mask"].unsqueeze(-1).to(tokens.dtype)
         pooled = (tokens * mask).sum(1) / mask.sum(1).clamp(min=1e-9)
         pooled = torch.nn.functional.normalize(pooled, dim=1)
@@ -114,8 +105,8 @@ class CachedEncoder:
 
     def encode_one(self, text: str) -> np.ndarray:
         """A new utterance: encoded directly, not added to the cache (it is not a known exemplar)."""
-        return self.encoder.encode([text], self.encoder.utterance_threads)[0]
+        return self.encoder.encode([text])[0]
 
     def encode_new(self, texts: list[str]) -> np.ndarray:
-        """A new utterance and its new words in one batch (one forward pass), not added to the cache."""
-        return self.encoder.encode(list(texts), self.encoder.utterance_threads)
+        """New texts in one batch (one forward pass), not added to the cache."""
+        return self.encoder.encode(list(texts))
