@@ -53,8 +53,8 @@ def test_training_is_deterministic_by_seed(tiny_dataset, encoder, tmp_path, kind
     assert (tmp_path / "a" / "model.safetensors").read_bytes() == (tmp_path / "b" / "model.safetensors").read_bytes()
 
 
-def test_imitation_and_lila_train(tiny_dataset, encoder, tmp_path):
-    for kind in ("imitation", "lila"):
+def test_each_model_trains_with_its_own_schedule(tiny_dataset, encoder, tmp_path):
+    for kind in ("imitation", "lila", "lilac"):
         summary = train(
             tiny_dataset,
             tmp_path / kind,
@@ -64,8 +64,8 @@ def test_imitation_and_lila_train(tiny_dataset, encoder, tmp_path):
         )
         assert summary["model"] == kind and np.isfinite(summary["val_loss"])
         # Epochs as asked; batch size and schedule left to the model (imitation: the paper's steps in a
-        # quarter of the epochs, cosine decay).
-        own = {"imitation": (128, "cosine"), "lila": (512, "constant")}[kind]
+        # quarter of the epochs, cosine decay; LILAC: the paper's batch, cosine decay).
+        own = {"imitation": (128, "cosine"), "lila": (512, "constant"), "lilac": (512, "cosine")}[kind]
         assert (summary["epochs"], summary["batch_size"], summary["schedule"]) == (2, *own)
 
 
@@ -166,6 +166,7 @@ def test_the_paper_preset_is_one_flag_and_other_flags_still_change_it(tiny_datas
     paper = read_config(tmp_path / "paper")
     trained = paper["train"]
     assert trained["correction_axes"] is None and trained["hand_relative"] is True  # the flag won
+    assert trained["schedule"] == "constant"  # the paper's learning rate, not LILAC's cosine decay
     assert trained["object_axes"] is False and len(paper["state_names"]) == 14 + 3 * len(STATE_OBJECTS)
     assert not any(map(is_orientation, paper["state_names"]))
     policy = Policy.load(tmp_path / "paper", encoder=encoder)  # given the world's whole state, it picks its own

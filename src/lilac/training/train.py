@@ -39,7 +39,7 @@ class TrainConfig:
     weight_decay: float = 0.01
     schedule: Literal["constant", "cosine"] | None = None
     """Learning rate over training: constant, or cosine decay after a 5% linear warm-up; None: the
-    model's own (constant as the paper; cosine for imitation)."""
+    model's own (cosine for LILAC and imitation; constant for LILA, as the paper)."""
     val_episodes: int = 5
     """Episodes held out for validation and model selection."""
     seed: int = 21
@@ -63,8 +63,13 @@ class TrainConfig:
 
 
 # The paper's training (section 5; and this package's first release): a correction's space keeps
-# both free columns, absolute state features only. ``lilac train --preset paper``.
-PAPER: dict[str, object] = {"correction_axes": None, "hand_relative": False, "object_axes": False}
+# both free columns, absolute state features only, a constant learning rate. ``lilac train --preset paper``.
+PAPER: dict[str, object] = {
+    "correction_axes": None,
+    "hand_relative": False,
+    "object_axes": False,
+    "schedule": "constant",
+}
 PRESETS: dict[str, TrainConfig] = {"lilac": TrainConfig(), "paper": replace(TrainConfig(), **PAPER)}
 
 
@@ -74,14 +79,17 @@ class Schedule(NamedTuple):
     schedule: str  # of the learning rate: constant | cosine
 
 
-# Each model's own schedule. The latent models train as the paper. An imitation epoch is a
+# Each model's own schedule. The latent models take the paper's 50 epochs of 512; LILAC's learning
+# rate decays (cosine): over eight trainings (two datasets, four seeds) the study read 74-86 %
+# against the constant rate's 66-82 % (23 episodes lost, 46 gained of 400 paired, p = 0.008;
+# docs/study.md). An imitation epoch is a
 # Transformer pass over 10 states per sample (4.4 s on one idle core, several times a latent
 # model's): it takes the paper's number of optimiser steps (50 epochs of 512) in a quarter of the
 # passes, batches of 128 (per sample no dearer than 512 on CPU), and the cosine decay smooths its
 # last epochs. Against the paper's schedule (docs/models.md): a lower validation loss, no worse in
 # the study, 3.6x faster.
 MODEL_SCHEDULES: dict[str, Schedule] = {
-    "lilac": Schedule(50, 512, "constant"),
+    "lilac": Schedule(50, 512, "cosine"),
     "lila": Schedule(50, 512, "constant"),
     "imitation": Schedule(13, 128, "cosine"),
 }
