@@ -21,9 +21,10 @@ def offline(encoder):
     return OfflineLabeler(encoder, desk_objects())
 
 
-def test_offline_labeler_on_tune_paraphrases(offline):
-    accuracy, mistakes = labeler_accuracy(offline, [(p.text, p.kind) for p in paraphrases("tune")])
-    assert accuracy >= 0.95, mistakes
+def test_offline_labeler_on_tune_paraphrases_writer_by_writer(offline):
+    items = paraphrases("tune")  # each labelled with its own writer's examples left out
+    accuracy, mistakes = labeler_accuracy(offline, [(p.text, p.kind) for p in items], [p.source for p in items])
+    assert accuracy >= 0.97, mistakes
 
 
 def test_offline_labeler_on_training_utterances(offline):
@@ -41,6 +42,8 @@ def test_offline_labeler_on_training_utterances(offline):
         ("the red one", 1.0),
         ("rotate the gripper clockwise", 0.0),
         ("put the book away", 1.0),
+        ("tip the gripper up", 0.0),  # a word of the felt tip's name is not the felt tip
+        ("can you go a bit lower", 0.0),  # nor is "can" the tin can
     ],
 )
 def test_offline_labeler_on_the_papers_hard_cases(offline, text, alpha):
@@ -142,3 +145,11 @@ def test_llm_reply_parser():
     assert LLMLabeler.parse('```json\n{"alpha": 0}\n```') == 0.0
     for bad in (None, "", "yes", '{"alpha": true}', '{"alpha": 2}', '{"beta": 0}'):
         assert LLMLabeler.parse(bad) is None
+
+
+def test_the_offline_labeler_can_leave_a_writer_out(encoder):
+    from lilac.world.vocabulary import desk_objects
+
+    labeler = OfflineLabeler(encoder, desk_objects(), examples=[("swoop", 1.0, "tune_x")])
+    assert labeler.explain("swoop")[1].startswith("like 'swoop'")
+    assert not labeler.without("tune_x").explain("swoop")[1].startswith("like 'swoop'")

@@ -22,9 +22,15 @@ from lilac.language.retrieval import ExemplarIndex, Match
 SWEEP = (0.40, 0.45, 0.50, 0.52, 0.55, 0.60, 0.65)
 
 
-def labeler_accuracy(labeler, items: list[tuple[str, str]]) -> tuple[float, list[dict]]:
-    """Accuracy against the true alphas of (text, kind) items, and the mistakes."""
-    labels = labeler.label([t for t, _ in items])
+def labeler_accuracy(
+    labeler, items: list[tuple[str, str]], sources: list[str] | None = None
+) -> tuple[float, list[dict]]:
+    """Accuracy against the true alphas of (text, kind) items, and the mistakes; with ``sources``,
+    each item is labelled with its own writer's examples left out (a labeler that has ``without``)."""
+    if sources is None or not hasattr(labeler, "without"):
+        labels = labeler.label([t for t, _ in items])
+    else:
+        labels = [labeler.without(source).label([text])[0] for (text, _), source in zip(items, sources, strict=True)]
     wrong = [{"text": t, "kind": k, "alpha": a} for (t, k), a in zip(items, labels, strict=True) if a != true_alpha(k)]
     return 1.0 - len(wrong) / max(len(items), 1), wrong
 
@@ -82,7 +88,7 @@ def evaluate(index: ExemplarIndex, labeler, split: str, sweep: tuple[float, ...]
     matches = _matches(index, split)
     report = _numbers(matches, index.threshold)
     items = paraphrases(split)
-    alpha, alpha_wrong = labeler_accuracy(labeler, [(p.text, p.kind) for p in items])
+    alpha, alpha_wrong = labeler_accuracy(labeler, [(p.text, p.kind) for p in items], [p.source for p in items])
     t = index.threshold
     named = [any(a in m.reason for a in item.absent) for item, m in matches["out_of_scene"] if not _accepted(m, t)]
     report.update(

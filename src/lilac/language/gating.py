@@ -3,11 +3,13 @@
 Three labelers behind one interface, ``label(texts) -> list[float]``:
 
 - ``OfflineLabeler`` (default, no server): first what the world knows — if the utterance names an
-  object or an attribute of one in the scene (the scene objects' nouns, synonyms and colours, passed
-  in), it must be grounded: alpha 1. Otherwise a few-shot nearest-neighbour vote
-  over sentence embeddings of the built-in labelled examples (``EXAMPLES``) decides; they cover
-  null referents ("move the robot left": 0), implicit referents ("no, the blue one!": 1 through
-  its colour) and anaphora ("go back over there": 1, "tilt it down": 0).
+  object of the scene or its colour (found by the scene grounder, ``grounding``: whole terms, so
+  "tip the hand up" does not name the felt tip nor "can you" the tin can), it must be grounded:
+  alpha 1. Otherwise a few-shot nearest-neighbour vote over sentence embeddings decides, of the
+  built-in labelled examples (``EXAMPLES``: null referents, "move the robot left": 0; implicit
+  referents, "no, the blue one!": 1; anaphora, "go back over there": 1, "tilt it down": 0) and of
+  the tune split's paraphrases, labelled by their kind (other people's words, as retrieval's
+  support is).
 - ``LLMLabeler``: any OpenAI-compatible chat-completions server, few-shot prompt, JSON answer.
 - ``ManualLabeler``: the labels a dataset already carries (its ground-truth kinds).
 
@@ -75,31 +77,49 @@ class LabelerError(RuntimeError):
     """A labeler could not produce labels (unreachable server, nonsense answers)."""
 
 
-def _words(text: str) -> list[str]:
-    return re.findall(r"[a-z]+", text.lower())
+def tune_examples() -> tuple[tuple[str, float, str], ...]:
+    """(text, alpha, writer) of the tune split's paraphrases: alpha from their kind."""
+    from lilac.data.heldout import paraphrases
+    from lilac.data.utterances import true_alpha
+
+    return tuple((p.text, true_alpha(p.kind), p.source) for p in paraphrases("tune"))
 
 
 class OfflineLabeler:
     name = "offline"
 
-    def __init__(self, encoder, objects: Sequence = (), k: int = 3):
-        """``objects``: the scene's ``SceneObject``s, whose nouns, synonyms and colours mean alpha 1."""
+    def __init__(self, encoder, objects: Sequence = (), k: int = 3, examples: Sequence | None = None):
+        """``objects``: the scene's ``SceneObject``s, whose names and colours mean alpha 1;
+        ``examples``: (text, alpha, writer) voting besides ``EXAMPLES`` (None: the tune split's)."""
+        from lilac.language.grounding import SceneGrounder
+
         self.encoder, self.k = encoder, k
-        self.scene_terms = frozenset(w for o in objects for term in o.terms for w in _words(term)) | frozenset(
-            o.colour for o in objects if o.colour
-        )
-        self._vectors = encoder.encode([t for t, _ in EXAMPLES])
-        self._alphas = np.array([a for _, a in EXAMPLES])
+        self.grounder = SceneGrounder(tuple(objects), encoder) if objects else None
+        extra = tuple(tune_examples() if examples is None else examples)
+        self._texts = [t for t, _ in EXAMPLES] + [t for t, _, _ in extra]
+        self._sources = np.array([None] * len(EXAMPLES) + [w for _, _, w in extra], dtype=object)
+        self._vectors = encoder.encode(self._texts)
+        self._alphas = np.array([a for _, a in EXAMPLES] + [a for _, a, _ in extra])
+        self._left_out: str | None = None
+
+    def without(self, source: str | None) -> OfflineLabeler:
+        """The same labeler with one tune writer's examples left out (scoring tune writer by writer)."""
+        other = object.__new__(OfflineLabeler)
+        other.__dict__.update(self.__dict__)
+        other._left_out = source
+        return other
 
     def explain(self, text: str, vector: np.ndarray | None = None) -> tuple[float, str]:
         """The label and why."""
-        named = sorted(set(_words(text)) & self.scene_terms)
+        named = sorted(self.grounder.parse(text).objects) if self.grounder else []
         if named:
             return 1.0, f"names the scene's {', '.join(named)}"
         sims = self._vectors @ (self.encoder.encode_one(text) if vector is None else vector)
+        if self._left_out is not None:
+            sims = np.where(self._sources == self._left_out, -np.inf, sims)
         top = np.argsort(-sims)[: self.k]
         vote = float(np.average(self._alphas[top], weights=np.maximum(sims[top], 1e-3)))
-        nearest = EXAMPLES[int(top[0])][0]
+        nearest = self._texts[int(top[0])]
         return (1.0 if vote >= 0.5 else 0.0), f"like {nearest!r} (vote {vote:.2f})"
 
     def label(self, texts: list[str]) -> list[float]:
