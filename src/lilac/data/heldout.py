@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from lilac.data.splits import test, tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8
+from lilac.data.splits import test, tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9
 
 SPLITS = ("tune", "test")
 ACT_NAMES = ("undo", "reverse", "restart", "stop")  # "pop" phrasings are undo: both pop the latest correction
@@ -48,7 +48,7 @@ def _table(kind: str, rows: dict[str, tuple], source: str) -> tuple[Paraphrase, 
     return tuple(out)
 
 
-_MODULES = {"tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8), "test": (test,)}
+_MODULES = {"tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9), "test": (test,)}
 
 
 def source_name(module) -> str:
