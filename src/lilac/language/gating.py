@@ -18,6 +18,7 @@ Labels are computed once per exemplar and stored with a run; inference never nee
 
 from __future__ import annotations
 
+import copy
 import json
 import re
 import time
@@ -104,8 +105,7 @@ class OfflineLabeler:
 
     def without(self, source: str | None) -> OfflineLabeler:
         """The same labeler with one tune writer's examples left out (scoring tune writer by writer)."""
-        other = object.__new__(OfflineLabeler)
-        other.__dict__.update(self.__dict__)
+        other = copy.copy(self)  # the vectors and the grounder are shared, not copied
         other._left_out = source
         return other
 
