@@ -177,6 +177,11 @@ class SceneGrounder:
         singles = [" ".join(key) for key in by_term]
         self._single_terms = singles
         self._single_objects = [by_term[tuple(s.split())] for s in singles]
+        # The terms each colour can narrow to ("the yellow beaker": the terms of yellow objects).
+        self._terms_of_colour: dict[str, list[int]] = {}
+        for k, names in enumerate(self._single_objects):
+            for colour in {self._by_name[n].colour for n in names} - {None}:
+                self._terms_of_colour.setdefault(colour, []).append(k)
         examples = list(NON_OBJECT_NOUNS) + list(THING_EXAMPLES) + singles
         self._example_is_thing = np.array(
             [0.0] * len(NON_OBJECT_NOUNS) + [1.0] * (len(examples) - len(NON_OBJECT_NOUNS))
@@ -201,8 +206,9 @@ class SceneGrounder:
             hit = next((kv for kv in starting if tuple(lem[i : i + len(kv[0])]) == kv[0]), None)
             # "scrap every correction", "scrap that": the verb, not a scrap of paper ("bin the paper"
             # still names the bin: its object is the thing that goes in)
-            verb = doc[i].pos_ == "VERB" or (_used_as_verb(doc[i]) and _pronoun_follows(doc[i]))
-            if hit is None or (len(hit[0]) == 1 and verb):
+            if hit is None or (
+                len(hit[0]) == 1 and (doc[i].pos_ == "VERB" or (_used_as_verb(doc[i]) and _pronoun_follows(doc[i])))
+            ):
                 i += 1
                 continue
             key, names = hit
@@ -293,9 +299,7 @@ class SceneGrounder:
             term_sims = self._term_vectors @ vector
             best = int(np.argmax(term_sims))
             colour = phrase.split()[0] if phrase.split()[0] in COLOURS else None
-            coloured = [
-                k for k, names in enumerate(self._single_objects) if colour and colour in self._colours_of(names)
-            ]
+            coloured = self._terms_of_colour.get(colour, []) if colour else []
             if coloured and float(term_sims[coloured].max()) >= COLOURED_SYNONYM_SIMILARITY:
                 best = coloured[int(np.argmax(term_sims[coloured]))]
                 names = [n for n in self._single_objects[best] if self._by_name[n].colour == colour]
@@ -307,9 +311,6 @@ class SceneGrounder:
                 grounding.mentions.append(Mention(phrase, ()))
         grounding.unknown = []
         return grounding
-
-    def _colours_of(self, names: list[str]) -> set[str | None]:
-        return {self._by_name[n].colour for n in names}
 
     def is_thing(self, vector: np.ndarray) -> bool:
         """A vote of the nearest example words: does this word name a physical thing?"""
