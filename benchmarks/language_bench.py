@@ -20,6 +20,7 @@ import tempfile
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from lilac.data.heldout import act_phrasings, paraphrases, unrelated
 from lilac.data.out_of_scene import out_of_scene
@@ -49,7 +50,8 @@ def encoder_forward_ms(encoder: SentenceEncoder, texts: list[str], repeats: int 
 def main() -> None:
     import torch
 
-    torch.set_num_threads(1)  # as Policy.load sets it: the runtime encodes on one thread
+    torch.set_num_threads(1)  # as Policy.load sets them: the runtime encodes and parses on one thread
+    threadpool_limits(1, user_api="blas")
     start = time.perf_counter()
     encoder = SentenceEncoder()
     load_s = time.perf_counter() - start

@@ -18,3 +18,13 @@ def test_the_direct_bert_forward_gives_transformers_vectors():
     assert vectors.shape == (3, 384) and np.allclose(np.linalg.norm(vectors, axis=1), 1.0, atol=1e-5)
     one_at_a_time = np.stack([encoder.encode([t])[0] for t in texts])
     assert np.allclose(vectors, one_at_a_time, atol=1e-5)  # padding in a batch changes nothing
+
+
+def test_a_known_text_comes_from_the_cache_and_a_new_one_is_not_added(encoder):
+    known = "wipe the desk clean, carefully"
+    cached = encoder.encode([known])[0]
+    assert np.array_equal(encoder.encode_one(known), cached)  # the vector its entry holds
+    new = "a sentence this test says exactly once"
+    vectors = encoder.encode_new([new, known])
+    assert np.array_equal(vectors[1], cached) and np.allclose(vectors[0], encoder.encoder.encode([new])[0], atol=1e-5)
+    assert new not in encoder._cache

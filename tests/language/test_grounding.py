@@ -171,3 +171,16 @@ def test_a_scene_colour_lets_a_looser_name_resolve_and_absent_things_stay_refuse
 def test_what_is_said_not_to_be_meant_counts_against_every_meaning_that_involves_it(grounded):
     assert grounded.match("not the bin, the paper").meaning == "paper"  # not the clean-trash instruction
     assert grounded.match("the marker, not the tin").kind == "referential"
+
+
+def test_parsing_in_one_batch_gives_the_parses_one_at_a_time_gives(grounded):
+    from lilac.language import grounding
+
+    texts = ["put the paper in the bin", "no, the other cup", "tip the nose down, not the book", "scrap that"]
+    alone = []
+    for text in texts:
+        grounding._DOCS.pop(text, None)
+        alone.append(grounded.grounder.parse(text))
+        grounding._DOCS.pop(text, None)
+    assert grounded.grounder.parse_many(texts) == alone
+    assert all(text in grounding._DOCS for text in texts)  # and each is parsed once per process

@@ -38,6 +38,14 @@ def test_stack_push_pop_and_actions(policy, sim):
         policy.act(state, [np.nan, 0.0])
 
 
+def test_a_loaded_policy_computes_on_one_thread_per_library(policy):
+    import torch
+    from threadpoolctl import threadpool_info
+
+    blas = [pool for pool in threadpool_info() if pool["user_api"] == "blas"]
+    assert torch.get_num_threads() == 1 and blas and all(pool["num_threads"] == 1 for pool in blas)
+
+
 def test_checkpoint_round_trip_gives_identical_outputs(tiny_run, encoder, sim):
     sim.reset(4)
     state = sim.state()

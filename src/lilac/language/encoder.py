@@ -81,6 +81,9 @@ class SentenceEncoder:
         return pooled.numpy().astype(np.float32)
 
 
+BATCH = 128  # texts per forward pass when filling the cache
+
+
 class CachedEncoder:
     """An encoder with an on-disk cache of embeddings, keyed by model name and text."""
 
@@ -98,15 +101,26 @@ class CachedEncoder:
     def encode(self, texts: list[str]) -> np.ndarray:
         missing = [t for t in dict.fromkeys(texts) if t not in self._cache]
         if missing:
-            for text, vec in zip(missing, self.encoder.encode(missing), strict=True):
-                self._cache[text] = [round(float(v), 7) for v in vec]
+            # Shortest first and a bounded batch: little padding, and thousands of texts (an
+            # evaluation's) never make one huge forward pass.
+            missing.sort(key=len)
+            for start in range(0, len(missing), BATCH):
+                chunk = missing[start : start + BATCH]
+                for text, vec in zip(chunk, self.encoder.encode(chunk), strict=True):
+                    self._cache[text] = [round(float(v), 7) for v in vec]
             atomic_write_bytes(self.path, json.dumps(self._cache).encode())
         return np.array([self._cache[t] for t in texts], dtype=np.float32).reshape(len(texts), self.dim)
 
     def encode_one(self, text: str) -> np.ndarray:
-        """A new utterance: encoded directly, not added to the cache (it is not a known exemplar)."""
-        return self.encoder.encode([text])[0]
+        """An utterance: a known text's vector from the cache (the vector its entry holds), a new one
+        encoded directly and not added (it is not a known exemplar)."""
+        known = self._cache.get(text)
+        return np.array(known, dtype=np.float32) if known is not None else self.encoder.encode([text])[0]
 
     def encode_new(self, texts: list[str]) -> np.ndarray:
-        """New texts in one batch (one forward pass), not added to the cache."""
-        return self.encoder.encode(list(texts))
+        """Texts the cache may not hold, the new ones in one batch (one forward pass), none added."""
+        new = [t for t in dict.fromkeys(texts) if t not in self._cache]
+        vectors = dict(zip(new, self.encoder.encode(new), strict=True))
+        return np.array([vectors[t] if t in vectors else self._cache[t] for t in texts], dtype=np.float32).reshape(
+            len(texts), self.dim
+        )

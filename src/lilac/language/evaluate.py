@@ -38,9 +38,17 @@ def labeler_accuracy(
 def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
     """Every item of a split matched with no threshold (the score decides acceptance afterwards)."""
     saved, index.threshold = index.threshold, -np.inf
+    items = paraphrases(split)
+    index.prepare(
+        [p.text for p in items]
+        + [p.context for p in items if p.context]
+        + [t for t, _ in act_phrasings(split)]
+        + list(unrelated(split))
+        + [o.text for o in out_of_scene(split)]
+    )
     try:
         in_scene = []
-        for p in paraphrases(split):
+        for p in items:
             with index.leaving_out(p.source):
                 context = index.match(p.context) if p.context else None
                 m = index.match(p.text, context)

@@ -160,7 +160,7 @@ class ExemplarIndex:
         self.speller = Speller(known)
         # The support's typos are read as an utterance's would be ("bakc up" is back, not up).
         texts = [e.text for e in self.exemplars] + [self.speller.correct(p.text) for p in self.support]
-        parsed = [self.grounder.parse(t) for t in texts] if self.grounder else [None] * len(texts)
+        parsed = self.grounder.parse_many(texts) if self.grounder else [None] * len(texts)
         targets, n = self._stand_ins, len(self.exemplars)
         # An entry is an exemplar or a paraphrase standing for one; a paraphrase naming what the
         # scene lacks stands for nothing here.
@@ -186,6 +186,17 @@ class ExemplarIndex:
         involved = [objects_of[i] | objects_of[t] for i, t in zip(entries, self._target, strict=True)]
         self._involved_sets, self._involved_of = _distinct(involved)
         self._acts_on = np.array([bool(parsed[i] and parsed[i].acts_on) for i in entries])
+
+    def prepare(self, texts: Sequence[str]) -> None:
+        """Parse and encode, in batches, texts about to be matched (an evaluation's thousands): each
+        match then finds its parse and its vector ready instead of computing them alone."""
+        cleaned = (hygiene.check(t)[0] for t in texts)
+        corrected = [self.speller.correct(t) for t in cleaned if t is not None]
+        if self.grounder:
+            from lilac.language.grounding import parse_ahead
+
+            parse_ahead(corrected)
+        self.encoder.encode(corrected)
 
     @contextmanager
     def leaving_out(self, source: str | None) -> Iterator[None]:

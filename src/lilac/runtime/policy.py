@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 from lilac.data.utterances import opposite
 from lilac.language.retrieval import ExemplarIndex, Match
@@ -85,6 +86,10 @@ class Policy(UtteranceStack):
         # A tick is a few hundred small tensor ops: a second thread only adds hand-off latency
         # (p99 ~5 ms with two threads on this machine, under 1 ms with one).
         torch.set_num_threads(1)
+        # OpenBLAS (numpy's exemplar scores, spaCy's parse) would spin a second thread for nothing:
+        # twice the CPU in the same time (150 matches: 8.9 against 4.7 s), taken from the control
+        # loop and the simulator on two cores.
+        threadpool_limits(1, user_api="blas")
         if encoder is None:
             from lilac.language.encoder import CachedEncoder, SentenceEncoder
 
