@@ -23,7 +23,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from lilac.data.splits import test, tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9
+from lilac.data.splits import (
+    test,
+    tune_0,
+    tune_1,
+    tune_2,
+    tune_3,
+    tune_4,
+    tune_5,
+    tune_6,
+    tune_7,
+    tune_8,
+    tune_9,
+    tune_10,
+)
 
 SPLITS = ("tune", "test")
 ACT_NAMES = ("undo", "reverse", "restart", "stop")  # "pop" phrasings are undo: both pop the latest correction
@@ -48,7 +61,10 @@ def _table(kind: str, rows: dict[str, tuple], source: str) -> tuple[Paraphrase, 
     return tuple(out)
 
 
-_MODULES = {"tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9), "test": (test,)}
+_MODULES = {
+    "tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9, tune_10),
+    "test": (test,),
+}
 
 
 def source_name(module) -> str:
