@@ -80,5 +80,6 @@ def test_the_tune_split_is_the_default_support_and_each_item_knows_its_writer():
         "tune_8",
         "tune_9",
         "tune_10",
+        "tune_11",
     }
     assert {p.source for p in paraphrases("test")} == {"test"}

@@ -36,6 +36,7 @@ from lilac.data.splits import (
     tune_8,
     tune_9,
     tune_10,
+    tune_11,
 )
 
 SPLITS = ("tune", "test")
@@ -62,7 +63,7 @@ def _table(kind: str, rows: dict[str, tuple], source: str) -> tuple[Paraphrase, 
 
 
 _MODULES = {
-    "tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9, tune_10),
+    "tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9, tune_10, tune_11),
     "test": (test,),
 }
 

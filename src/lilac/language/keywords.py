@@ -18,8 +18,8 @@ import re
 _GROUPS: dict[str, tuple[str, ...]] = {
     "right": ("right",),
     "left": ("left",),
-    "up": ("up", "higher", "raise", "lift", "above"),
-    "down": ("down", "lower", "drop"),
+    "up": ("up", "high", "higher", "raise", "lift", "above"),
+    "down": ("down", "low", "lower", "drop"),
     "forward": ("forward", "away", "ahead"),
     "back": ("back", "towards me", "to me"),
     "tilt": ("tilt", "tip", "angle", "lean", "roll", "pitch", "bank", "point"),
@@ -33,8 +33,17 @@ _ROTATION = {"tilt", "twist", "clockwise", "counterclockwise"}
 _DIRECTIONS = TRANSLATIONS | {"clockwise", "counterclockwise"}
 
 
+def _forms(word: str) -> str:
+    """A verb's inflections too ("tilted", "leaning", "tipped", "rotating"): a complaint describes
+    what the hand did."""
+    if " " in word or word in ("right", "left", "up", "down", "away", "ahead", "above", "clockwise"):
+        return re.escape(word)
+    stem = word[:-1] if word.endswith("e") else word
+    return rf"(?:{word}s?|{stem}(?:ed|ing)|{word}{word[-1]}(?:ed|ing))"
+
+
 def _compiled(groups: dict[str, tuple[str, ...]]) -> list[tuple[str, re.Pattern]]:
-    return [(key, re.compile(r"\b(" + "|".join(re.escape(w) for w in words) + r")\b")) for key, words in groups.items()]
+    return [(key, re.compile(r"\b(" + "|".join(_forms(w) for w in words) + r")\b")) for key, words in groups.items()]
 
 
 # "further away" is forward, but "a bit further left" is more of left: alone, "further" means forward.
@@ -45,6 +54,15 @@ _WARD = re.compile(r"\b(right|left|up|down|back|for)wards?\b")
 _COUNTER = re.compile(r"\b(counter|anti)[\s-]?clockwise\b")
 _INTENSIFIER = re.compile(r"\bright (?=there|here|now|away)")  # "stay right there" names no direction
 _TOWARD = re.compile(r"\btoward\b")
+
+# A complaint names where the hand went wrong, so it asks for the opposite: "too far left", "you're
+# too low", "you've tilted it up too much" (but not "left too", "not too far").
+_EXCESS = re.compile(r"(?<!not )\btoo (?=[a-z])")
+_CLAUSES = re.compile(r"[,;.!?]| - |\b(?:and|but|so|then)\b")
+# In a complaint naming no other direction or rotation: too far (away from the person), too close (to them).
+_COMPLAINT_GROUPS: dict[str, tuple[str, ...]] = {"forward": ("far",), "back": ("close", "near")}
+_COMPLAINED = _compiled(_COMPLAINT_GROUPS)
+_FLIPPED = {a: b for x, y in OPPOSITES for a, b in ((x, y), (y, x))}
 
 BONUS = 0.12  # per unit of key-word overlap (Jaccard)
 PENALTY = 0.15  # per contradiction
@@ -60,6 +78,18 @@ def normalise(text: str) -> str:
 
 def keys(text: str) -> frozenset[str]:
     low = normalise(text)
+    clauses = _CLAUSES.split(low)
+    complaints = [c for c in clauses if _EXCESS.search(c)]
+    found = _keys(" , ".join(c for c in clauses if not _EXCESS.search(c)))
+    for clause in complaints:
+        wrong = _keys(clause)
+        if not wrong:
+            wrong = frozenset(key for key, pattern in _COMPLAINED if pattern.search(clause))
+        found |= {_FLIPPED.get(k, k) for k in wrong}
+    return frozenset(found)
+
+
+def _keys(low: str) -> frozenset[str]:
     found = frozenset(key for key, pattern in _PATTERNS if pattern.search(low))
     if not found & TRANSLATIONS:
         found |= {key for key, pattern in _ALONE if pattern.search(low)}
@@ -80,7 +110,13 @@ def agreement(a: frozenset[str], b: frozenset[str]) -> float:
     return score
 
 
+def ward_forms() -> frozenset[str]:
+    """The "-ward(s)" forms ``normalise`` reads ("downwards"), for the spelling corrector to know:
+    English morphology, not a word list ("downwrds" is one letter from "downwards")."""
+    return frozenset(f"{d}{end}" for d in ("right", "left", "up", "down", "back", "for") for end in ("ward", "wards"))
+
+
 def lexicon() -> frozenset[str]:
     """Every word the groups hold (for the no-leak check)."""
-    groups = [*_GROUPS.values(), *_ALONE_GROUPS.values()]
+    groups = [*_GROUPS.values(), *_ALONE_GROUPS.values(), *_COMPLAINT_GROUPS.values()]
     return frozenset(w for words in groups for phrase in words for w in phrase.split())

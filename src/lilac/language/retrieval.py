@@ -32,7 +32,7 @@ import numpy as np
 from lilac.data.utterances import INSTRUCTIONS, PRIMITIVES, REFERENTS, training_utterances
 from lilac.language import hygiene
 from lilac.language.acts import ActClassifier, act_of, control_act, cue_act, without_cues
-from lilac.language.keywords import TRANSLATIONS, agreement, keys, lexicon
+from lilac.language.keywords import TRANSLATIONS, agreement, keys, lexicon, ward_forms
 from lilac.language.spelling import Speller, words
 from lilac.language.support import best_per_exemplar, stand_ins, tune_support
 
@@ -148,7 +148,7 @@ class ExemplarIndex:
         known = {w for e in self.exemplars for w in words(e.text)} | {
             w for t, _ in training_utterances() for w in words(t)
         }
-        known |= lexicon() | NON_OBJECT_NOUNS | COLOURS
+        known |= lexicon() | ward_forms() | NON_OBJECT_NOUNS | COLOURS
         # The act examples hold typos on purpose ("udno that", "revers"): a word of theirs is known
         # unless it is one edit from a much more common known word.
         act_words = {w for t, _ in self.acts.examples for w in words(t)}
