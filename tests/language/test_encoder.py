@@ -28,3 +28,8 @@ def test_a_known_text_comes_from_the_cache_and_a_new_one_is_not_added(encoder):
     vectors = encoder.encode_new([new, known])
     assert np.array_equal(vectors[1], cached) and np.allclose(vectors[0], encoder.encoder.encode([new])[0], atol=1e-5)
     assert new not in encoder._cache
+    said = "another sentence said once, in an evaluation"
+    encoder.prepare([said])
+    assert said not in encoder._cache and np.allclose(
+        encoder.encode_one(said), encoder.encoder.encode([said])[0], atol=1e-5
+    )

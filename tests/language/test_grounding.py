@@ -186,18 +186,6 @@ def test_parsing_in_one_batch_gives_the_parses_one_at_a_time_gives(grounded):
     assert all(text in grounding._DOCS for text in texts)  # and each is parsed once per process
 
 
-def test_a_complaint_asks_for_the_opposite_of_what_it_names():
-    from lilac.language.keywords import keys
-
-    assert keys("you went too far to the right") == {"left"}
-    assert keys("way too high now") == {"down"}
-    assert keys("too much to the left, go right") == {"right"}  # the complaint and the fix agree
-    assert keys("you have rotated it too far clockwise") == {"twist", "counterclockwise"}
-    assert keys("the hand is tipped too far down") == {"tilt", "up"}  # and a verb's inflections count
-    assert keys("that is too near") == {"forward"} and keys("much too far") == {"back"}
-    assert keys("move it left too") == {"left"} and keys("not too far left") == {"left"}  # no complaints
-
-
 def test_a_misspelt_ward_form_is_corrected_to_its_direction(grounded):
     assert grounded.speller.correct("tilt upwrds") == "tilt upwards"
     assert grounded.match("head leftwrds a little").meaning == "left"

@@ -92,6 +92,7 @@ class CachedEncoder:
         root = Path(cache_dir) if cache_dir else Path(os.environ.get("LILAC_CACHE", Path.home() / ".cache" / "lilac"))
         self.path = root / "embeddings" / f"{encoder.name}.json"
         self._cache: dict[str, list[float]] = {}
+        self._prepared: dict[str, np.ndarray] = {}  # an evaluation's utterances: in memory, never saved
         if self.path.exists():
             try:
                 self._cache = json.loads(self.path.read_text())
@@ -101,26 +102,39 @@ class CachedEncoder:
     def encode(self, texts: list[str]) -> np.ndarray:
         missing = [t for t in dict.fromkeys(texts) if t not in self._cache]
         if missing:
-            # Shortest first and a bounded batch: little padding, and thousands of texts (an
-            # evaluation's) never make one huge forward pass.
-            missing.sort(key=len)
-            for start in range(0, len(missing), BATCH):
-                chunk = missing[start : start + BATCH]
-                for text, vec in zip(chunk, self.encoder.encode(chunk), strict=True):
+            for chunk, vectors in self._batches(missing):
+                for text, vec in zip(chunk, vectors, strict=True):
                     self._cache[text] = [round(float(v), 7) for v in vec]
             atomic_write_bytes(self.path, json.dumps(self._cache).encode())
         return np.array([self._cache[t] for t in texts], dtype=np.float32).reshape(len(texts), self.dim)
 
-    def encode_one(self, text: str) -> np.ndarray:
-        """An utterance: a known text's vector from the cache (the vector its entry holds), a new one
-        encoded directly and not added (it is not a known exemplar)."""
+    def prepare(self, texts: list[str]) -> None:
+        """Encode, in batches, utterances about to be matched (an evaluation's thousands), kept in
+        memory for ``encode_one`` and ``encode_new`` and never added to the cache of known texts."""
+        new = [t for t in dict.fromkeys(texts) if t not in self._cache and t not in self._prepared]
+        for chunk, vectors in self._batches(new):
+            self._prepared.update(zip(chunk, vectors, strict=True))
+
+    def _batches(self, texts: list[str]):
+        # Shortest first and a bounded batch: little padding, and never one huge forward pass.
+        texts = sorted(texts, key=len)
+        for start in range(0, len(texts), BATCH):
+            chunk = texts[start : start + BATCH]
+            yield chunk, self.encoder.encode(chunk)
+
+    def _known(self, text: str) -> np.ndarray | None:
         known = self._cache.get(text)
-        return np.array(known, dtype=np.float32) if known is not None else self.encoder.encode([text])[0]
+        return np.array(known, dtype=np.float32) if known is not None else self._prepared.get(text)
+
+    def encode_one(self, text: str) -> np.ndarray:
+        """An utterance: a known or prepared text's vector as it is held, a new one encoded directly
+        and not added (it is not a known exemplar)."""
+        known = self._known(text)
+        return known if known is not None else self.encoder.encode([text])[0]
 
     def encode_new(self, texts: list[str]) -> np.ndarray:
         """Texts the cache may not hold, the new ones in one batch (one forward pass), none added."""
-        new = [t for t in dict.fromkeys(texts) if t not in self._cache]
-        vectors = dict(zip(new, self.encoder.encode(new), strict=True))
-        return np.array([vectors[t] if t in vectors else self._cache[t] for t in texts], dtype=np.float32).reshape(
-            len(texts), self.dim
-        )
+        held = {t: v for t in dict.fromkeys(texts) if (v := self._known(t)) is not None}
+        new = [t for t in dict.fromkeys(texts) if t not in held]
+        held.update(zip(new, self.encoder.encode(new), strict=True))
+        return np.array([held[t] for t in texts], dtype=np.float32).reshape(len(texts), self.dim)

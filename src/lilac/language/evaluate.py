@@ -37,7 +37,6 @@ def labeler_accuracy(
 
 def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
     """Every item of a split matched with no threshold (the score decides acceptance afterwards)."""
-    saved, index.threshold = index.threshold, -np.inf
     items = paraphrases(split)
     index.prepare(
         [p.text for p in items]
@@ -46,6 +45,7 @@ def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
         + list(unrelated(split))
         + [o.text for o in out_of_scene(split)]
     )
+    saved, index.threshold = index.threshold, -np.inf
     try:
         in_scene = []
         for p in items:

@@ -21,6 +21,8 @@ The scene is an input (a list of ``SceneObject``), never the desk itself.
 from __future__ import annotations
 
 import re
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cache
 
@@ -71,29 +73,40 @@ def _nlp():
 
 
 # Parses by text, shared by every index in the process: the app and the study build an index per
-# run, each parsing the same thousand-odd exemplars and support paraphrases. Bounded, oldest out,
-# because a server also parses every new utterance.
-_DOCS: dict = {}
-MAX_CACHED_DOCS = 20_000
+# run, each parsing the same thousand-odd exemplars and support paraphrases. Least recently used
+# out past the bound (a server also parses every new utterance; a Doc is some kilobytes), and
+# locked: the app matches from a thread pool and the speech thread.
+_DOCS: OrderedDict = OrderedDict()
+_DOCS_LOCK = threading.Lock()
+MAX_CACHED_DOCS = 10_000
+
+
+def _keep(text: str, doc) -> None:
+    with _DOCS_LOCK:
+        _DOCS[text] = doc
+        _DOCS.move_to_end(text)
+        while len(_DOCS) > MAX_CACHED_DOCS:
+            _DOCS.popitem(last=False)
 
 
 def _doc(text: str):
-    doc = _DOCS.get(text)
-    if doc is None:
-        doc = _DOCS[text] = _nlp()(text)
-        if len(_DOCS) > MAX_CACHED_DOCS:
-            del _DOCS[next(iter(_DOCS))]
+    with _DOCS_LOCK:
+        doc = _DOCS.get(text)
+        if doc is not None:
+            _DOCS.move_to_end(text)
+            return doc
+    doc = _nlp()(text)  # outside the lock: a parse takes milliseconds
+    _keep(text, doc)
     return doc
 
 
 def parse_ahead(texts: list[str]) -> None:
     """Parse the texts not parsed yet in one batched pass (about 4x faster than one by one, the
     same parses: spaCy runs each document alone through the same layers)."""
-    new = [t for t in dict.fromkeys(texts) if t not in _DOCS]
+    with _DOCS_LOCK:
+        new = [t for t in dict.fromkeys(texts) if t not in _DOCS]
     for text, doc in zip(new, _nlp().pipe(new), strict=True):
-        _DOCS[text] = doc
-    while len(_DOCS) > MAX_CACHED_DOCS:
-        del _DOCS[next(iter(_DOCS))]
+        _keep(text, doc)
 
 
 def lemmas(text: str) -> list[str]:

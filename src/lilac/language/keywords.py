@@ -33,17 +33,14 @@ _ROTATION = {"tilt", "twist", "clockwise", "counterclockwise"}
 _DIRECTIONS = TRANSLATIONS | {"clockwise", "counterclockwise"}
 
 
-def _forms(word: str) -> str:
-    """A verb's inflections too ("tilted", "leaning", "tipped", "rotating"): a complaint describes
-    what the hand did."""
-    if " " in word or word in ("right", "left", "up", "down", "away", "ahead", "above", "clockwise"):
-        return re.escape(word)
-    stem = word[:-1] if word.endswith("e") else word
-    return rf"(?:{word}s?|{stem}(?:ed|ing)|{word}{word[-1]}(?:ed|ing))"
-
-
 def _compiled(groups: dict[str, tuple[str, ...]]) -> list[tuple[str, re.Pattern]]:
-    return [(key, re.compile(r"\b(" + "|".join(_forms(w) for w in words) + r")\b")) for key, words in groups.items()]
+    return [(key, re.compile(r"\b(" + "|".join(re.escape(w) for w in words) + r")\b")) for key, words in groups.items()]
+
+
+def _inflected(verb: str) -> str:
+    """ "tilted", "tilting", "tipped", "rotated", "rotating", "tilts" (not the bare verb)."""
+    stem = verb[:-1] if verb.endswith("e") else verb
+    return rf"(?:{verb}e?s|{stem}(?:ed|ing)|{verb}{verb[-1]}(?:ed|ing))"
 
 
 # "further away" is forward, but "a bit further left" is more of left: alone, "further" means forward.
@@ -56,12 +53,24 @@ _INTENSIFIER = re.compile(r"\bright (?=there|here|now|away)")  # "stay right the
 _TOWARD = re.compile(r"\btoward\b")
 
 # A complaint names where the hand went wrong, so it asks for the opposite: "too far left", "you're
-# too low", "you've tilted it up too much" (but not "left too", "not too far").
-_EXCESS = re.compile(r"(?<!not )\btoo (?=[a-z])")
+# too low", "you've tilted it up too much". Not "left too please", "too fast", "don't go too far".
+_EXCESS = re.compile(
+    r"\btoo (?:much|far|close|near|high|low|right|left|up|down|forward|back|clockwise|counterclockwise)\b"
+)
+_NEGATION = re.compile(r"\b(?:not|never)\b|n't\b")
 _CLAUSES = re.compile(r"[,;.!?]| - |\b(?:and|but|so|then)\b")
-# In a complaint naming no other direction or rotation: too far (away from the person), too close (to them).
-_COMPLAINT_GROUPS: dict[str, tuple[str, ...]] = {"forward": ("far",), "back": ("close", "near")}
-_COMPLAINED = _compiled(_COMPLAINT_GROUPS)
+# A complaint describes what the hand did ("tilted", "leaning", "tipped"), so inside one the
+# verbs' inflections count too.
+_VERBS = ("tilt", "tip", "lean", "roll", "pitch", "bank", "point", "twist", "rotate", "turn", "spin", "raise", "lift")
+_VERBS_DOWN = ("drop", "lower")
+_COMPLAINT_PATTERNS = [
+    (key, re.compile(r"\b(" + "|".join(_inflected(w) for w in words if w in _VERBS + _VERBS_DOWN) + r")\b"))
+    for key, words in _GROUPS.items()
+    if any(w in _VERBS + _VERBS_DOWN for w in words)
+]
+# ... and one naming no direction or rotation uses distance: too far (from the person), too close.
+_DISTANCE_GROUPS: dict[str, tuple[str, ...]] = {"forward": ("far",), "back": ("close", "near")}
+_DISTANCE = _compiled(_DISTANCE_GROUPS)
 _FLIPPED = {a: b for x, y in OPPOSITES for a, b in ((x, y), (y, x))}
 
 BONUS = 0.12  # per unit of key-word overlap (Jaccard)
@@ -79,14 +88,19 @@ def normalise(text: str) -> str:
 def keys(text: str) -> frozenset[str]:
     low = normalise(text)
     clauses = _CLAUSES.split(low)
-    complaints = [c for c in clauses if _EXCESS.search(c)]
-    found = _keys(" , ".join(c for c in clauses if not _EXCESS.search(c)))
-    for clause in complaints:
-        wrong = _keys(clause)
-        if not wrong:
-            wrong = frozenset(key for key, pattern in _COMPLAINED if pattern.search(clause))
-        found |= {_FLIPPED.get(k, k) for k in wrong}
+    complaint = [_is_complaint(c) for c in clauses]
+    found = set(_keys(" , ".join(c for c, wrong in zip(clauses, complaint, strict=True) if not wrong)))
+    for clause in (c for c, wrong in zip(clauses, complaint, strict=True) if wrong):
+        where = _keys(clause) | {key for key, pattern in _COMPLAINT_PATTERNS if pattern.search(clause)}
+        if not where:
+            where = frozenset(key for key, pattern in _DISTANCE if pattern.search(clause))
+        found |= {_FLIPPED.get(k, k) for k in where}
     return frozenset(found)
+
+
+def _is_complaint(clause: str) -> bool:
+    excess = _EXCESS.search(clause)
+    return excess is not None and not _NEGATION.search(clause, 0, excess.start())
 
 
 def _keys(low: str) -> frozenset[str]:
@@ -118,5 +132,5 @@ def ward_forms() -> frozenset[str]:
 
 def lexicon() -> frozenset[str]:
     """Every word the groups hold (for the no-leak check)."""
-    groups = [*_GROUPS.values(), *_ALONE_GROUPS.values(), *_COMPLAINT_GROUPS.values()]
+    groups = [*_GROUPS.values(), *_ALONE_GROUPS.values(), *_DISTANCE_GROUPS.values()]
     return frozenset(w for words in groups for phrase in words for w in phrase.split())

@@ -196,7 +196,8 @@ class ExemplarIndex:
             from lilac.language.grounding import parse_ahead
 
             parse_ahead(corrected)
-        self.encoder.encode(corrected)
+        if hasattr(self.encoder, "prepare"):
+            self.encoder.prepare(corrected)
 
     @contextmanager
     def leaving_out(self, source: str | None) -> Iterator[None]:

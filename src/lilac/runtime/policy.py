@@ -86,7 +86,7 @@ class Policy(UtteranceStack):
         # A tick is a few hundred small tensor ops: a second thread only adds hand-off latency
         # (p99 ~5 ms with two threads on this machine, under 1 ms with one).
         torch.set_num_threads(1)
-        # OpenBLAS (numpy's exemplar scores, spaCy's parse) would spin a second thread for nothing:
+        # numpy's OpenBLAS (the exemplar scores) would spin a second thread for nothing:
         # twice the CPU in the same time (150 matches: 8.9 against 4.7 s), taken from the control
         # loop and the simulator on two cores.
         threadpool_limits(1, user_api="blas")
