@@ -20,13 +20,13 @@ import tempfile
 import time
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from lilac.data.heldout import act_phrasings, paraphrases, unrelated
 from lilac.data.out_of_scene import out_of_scene
 from lilac.data.utterances import training_utterances, true_alpha
 from lilac.language.encoder import CachedEncoder, SentenceEncoder
 from lilac.language.retrieval import Exemplar, ExemplarIndex, meaning_of
+from lilac.runtime.policy import compute_on_one_thread
 from lilac.world.vocabulary import desk_objects
 
 
@@ -48,10 +48,7 @@ def encoder_forward_ms(encoder: SentenceEncoder, texts: list[str], repeats: int 
 
 
 def main() -> None:
-    import torch
-
-    torch.set_num_threads(1)  # as Policy.load sets them: the runtime encodes and parses on one thread
-    threadpool_limits(1, user_api="blas")
+    compute_on_one_thread()  # as Policy.load does: the runtime encodes and parses on one thread
     start = time.perf_counter()
     encoder = SentenceEncoder()
     load_s = time.perf_counter() - start

@@ -81,7 +81,7 @@ class SentenceEncoder:
         return pooled.numpy().astype(np.float32)
 
 
-BATCH = 128  # texts per forward pass when filling the cache
+BATCH = 128  # texts per forward pass when many are encoded at once (the cache, an evaluation)
 
 
 class CachedEncoder:

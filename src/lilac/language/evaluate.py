@@ -37,14 +37,9 @@ def labeler_accuracy(
 
 def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
     """Every item of a split matched with no threshold (the score decides acceptance afterwards)."""
-    items = paraphrases(split)
-    index.prepare(
-        [p.text for p in items]
-        + [p.context for p in items if p.context]
-        + [t for t, _ in act_phrasings(split)]
-        + list(unrelated(split))
-        + [o.text for o in out_of_scene(split)]
-    )
+    items, acts, chatter, absent = paraphrases(split), act_phrasings(split), unrelated(split), out_of_scene(split)
+    contexts = [p.context for p in items if p.context]
+    index.prepare([p.text for p in items] + contexts + [t for t, _ in acts] + list(chatter) + [o.text for o in absent])
     saved, index.threshold = index.threshold, -np.inf
     try:
         in_scene = []
@@ -55,9 +50,9 @@ def _matches(index: ExemplarIndex, split: str) -> dict[str, list]:
             in_scene.append((p, index.resolve_other(m, context) if context else m))
         return {
             "in_scene": in_scene,
-            "acts": [(text, act, _left_out(index, text)) for text, act in act_phrasings(split)],
-            "unrelated": [(text, _left_out(index, text)) for text in unrelated(split)],
-            "out_of_scene": [(item, index.match(item.text)) for item in out_of_scene(split)],
+            "acts": [(text, act, _left_out(index, text)) for text, act in acts],
+            "unrelated": [(text, _left_out(index, text)) for text in chatter],
+            "out_of_scene": [(item, index.match(item.text)) for item in absent],
         }
     finally:
         index.threshold = saved

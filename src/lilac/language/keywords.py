@@ -33,8 +33,8 @@ _ROTATION = {"tilt", "twist", "clockwise", "counterclockwise"}
 _DIRECTIONS = TRANSLATIONS | {"clockwise", "counterclockwise"}
 
 
-def _compiled(groups: dict[str, tuple[str, ...]]) -> list[tuple[str, re.Pattern]]:
-    return [(key, re.compile(r"\b(" + "|".join(re.escape(w) for w in words) + r")\b")) for key, words in groups.items()]
+def _compiled(groups: dict[str, tuple[str, ...]], form=re.escape) -> list[tuple[str, re.Pattern]]:
+    return [(key, re.compile(r"\b(" + "|".join(form(w) for w in words) + r")\b")) for key, words in groups.items()]
 
 
 def _inflected(verb: str) -> str:
@@ -47,7 +47,8 @@ def _inflected(verb: str) -> str:
 _ALONE_GROUPS: dict[str, tuple[str, ...]] = {"forward": ("further",)}
 _PATTERNS = _compiled(_GROUPS)
 _ALONE = _compiled(_ALONE_GROUPS)
-_WARD = re.compile(r"\b(right|left|up|down|back|for)wards?\b")
+_WARD_STEMS = ("right", "left", "up", "down", "back", "for")
+_WARD = re.compile(r"\b(" + "|".join(_WARD_STEMS) + r")wards?\b")
 _COUNTER = re.compile(r"\b(counter|anti)[\s-]?clockwise\b")
 _INTENSIFIER = re.compile(r"\bright (?=there|here|now|away)")  # "stay right there" names no direction
 _TOWARD = re.compile(r"\btoward\b")
@@ -61,13 +62,10 @@ _NEGATION = re.compile(r"\b(?:not|never)\b|n't\b")
 _CLAUSES = re.compile(r"[,;.!?]| - |\b(?:and|but|so|then)\b")
 # A complaint describes what the hand did ("tilted", "leaning", "tipped"), so inside one the
 # verbs' inflections count too.
-_VERBS = ("tilt", "tip", "lean", "roll", "pitch", "bank", "point", "twist", "rotate", "turn", "spin", "raise", "lift")
-_VERBS_DOWN = ("drop", "lower")
-_COMPLAINT_PATTERNS = [
-    (key, re.compile(r"\b(" + "|".join(_inflected(w) for w in words if w in _VERBS + _VERBS_DOWN) + r")\b"))
-    for key, words in _GROUPS.items()
-    if any(w in _VERBS + _VERBS_DOWN for w in words)
-]
+_VERBS = frozenset("tilt tip lean roll pitch bank point twist rotate turn spin raise lift drop lower".split())
+_COMPLAINT_PATTERNS = _compiled(
+    {key: verbs for key, words in _GROUPS.items() if (verbs := tuple(w for w in words if w in _VERBS))}, _inflected
+)
 # ... and one naming no direction or rotation uses distance: too far (from the person), too close.
 _DISTANCE_GROUPS: dict[str, tuple[str, ...]] = {"forward": ("far",), "back": ("close", "near")}
 _DISTANCE = _compiled(_DISTANCE_GROUPS)
@@ -88,9 +86,9 @@ def normalise(text: str) -> str:
 def keys(text: str) -> frozenset[str]:
     low = normalise(text)
     clauses = _CLAUSES.split(low)
-    complaint = [_is_complaint(c) for c in clauses]
-    found = set(_keys(" , ".join(c for c, wrong in zip(clauses, complaint, strict=True) if not wrong)))
-    for clause in (c for c, wrong in zip(clauses, complaint, strict=True) if wrong):
+    complaints = [c for c in clauses if _is_complaint(c)]
+    found = set(_keys(" , ".join(c for c in clauses if c not in complaints)))
+    for clause in complaints:
         where = _keys(clause) | {key for key, pattern in _COMPLAINT_PATTERNS if pattern.search(clause)}
         if not where:
             where = frozenset(key for key, pattern in _DISTANCE if pattern.search(clause))
@@ -127,7 +125,7 @@ def agreement(a: frozenset[str], b: frozenset[str]) -> float:
 def ward_forms() -> frozenset[str]:
     """The "-ward(s)" forms ``normalise`` reads ("downwards"), for the spelling corrector to know:
     English morphology, not a word list ("downwrds" is one letter from "downwards")."""
-    return frozenset(f"{d}{end}" for d in ("right", "left", "up", "down", "back", "for") for end in ("ward", "wards"))
+    return frozenset(f"{stem}{end}" for stem in _WARD_STEMS for end in ("ward", "wards"))
 
 
 def lexicon() -> frozenset[str]:

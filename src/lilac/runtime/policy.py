@@ -38,6 +38,17 @@ from lilac.training.run import RunError, load
 UNIT_SPEED = 0.02  # per tick, for runs trained on unit-length actions (the original's fixed scale)
 
 
+def compute_on_one_thread() -> None:
+    """The runtime's threads, for the process: one for torch and one for numpy's BLAS."""
+    # A tick is a few hundred small tensor ops: a second thread only adds hand-off latency
+    # (p99 ~5 ms with two threads on this machine, under 1 ms with one).
+    torch.set_num_threads(1)
+    # numpy's OpenBLAS (the exemplar scores) would spin a second thread for nothing: twice the CPU
+    # in the same time (150 matches: 8.9 against 4.7 s), taken from the control loop and the
+    # simulator on two cores.
+    threadpool_limits(1, user_api="blas")
+
+
 class Policy(UtteranceStack):
     def __init__(
         self,
@@ -83,13 +94,7 @@ class Policy(UtteranceStack):
 
             state_names = world_state_names()
         config, model, exemplars, embeddings = load(run, state_names)
-        # A tick is a few hundred small tensor ops: a second thread only adds hand-off latency
-        # (p99 ~5 ms with two threads on this machine, under 1 ms with one).
-        torch.set_num_threads(1)
-        # numpy's OpenBLAS (the exemplar scores) would spin a second thread for nothing:
-        # twice the CPU in the same time (150 matches: 8.9 against 4.7 s), taken from the control
-        # loop and the simulator on two cores.
-        threadpool_limits(1, user_api="blas")
+        compute_on_one_thread()
         if encoder is None:
             from lilac.language.encoder import CachedEncoder, SentenceEncoder
 
