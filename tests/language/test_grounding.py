@@ -174,18 +174,39 @@ def test_what_is_said_not_to_be_meant_counts_against_every_meaning_that_involves
 
 
 def test_parsing_in_one_batch_gives_the_parses_one_at_a_time_gives(grounded):
-    from lilac.language import grounding
+    from lilac.language import parsing
 
     texts = ["put the paper in the bin", "no, the other cup", "tip the nose down, not the book", "scrap that"]
     alone = []
     for text in texts:
-        grounding._DOCS.pop(text, None)
+        parsing._DOCS.pop(text, None)
         alone.append(grounded.grounder.parse(text))
-        grounding._DOCS.pop(text, None)
+        parsing._DOCS.pop(text, None)
     assert grounded.grounder.parse_many(texts) == alone
-    assert all(text in grounding._DOCS for text in texts)  # and each is parsed once per process
+    assert all(text in parsing._DOCS for text in texts)  # and each is parsed once per process
 
 
 def test_a_misspelt_ward_form_is_corrected_to_its_direction(grounded):
     assert grounded.speller.correct("tilt upwrds") == "tilt upwards"
     assert grounded.match("head leftwrds a little").meaning == "left"
+
+
+def test_things_the_example_words_vote_down_are_refused_when_wordnet_knows_them(grounded):
+    # Near the robot's own words for the encoder (hand, wrist, finger, turn), things for WordNet.
+    for text, thing in (
+        ("put the mittens in the bin", "mittens"),
+        ("drop the bracelet into the tin", "bracelet"),
+        ("move towards the compass", "compass"),
+        ("tuck the thumbtack into the drawer", "thumbtack"),
+    ):
+        m = grounded.match(text)
+        assert not m.accepted and thing in m.reason, text
+
+
+def test_the_robots_own_words_and_act_cues_are_not_wordnet_things_and_kinds_of_them_are(grounded):
+    assert grounded.match("slide it over to the left a bit").accepted  # a slide is a thing elsewhere
+    assert grounded.match("brake!").act == "stop"
+    assert grounded.match("ok, give everything a reset").act == "restart"
+    m = grounded.match("carry the toy robot over to the shelf")  # a kind of robot, not this one
+    assert not m.accepted and "toy robot" in m.reason
+    assert grounded.match("lower the robot arm a little").accepted

@@ -37,6 +37,7 @@ from lilac.data.splits import (
     tune_9,
     tune_10,
     tune_11,
+    tune_12,
 )
 
 SPLITS = ("tune", "test")
@@ -63,7 +64,7 @@ def _table(kind: str, rows: dict[str, tuple], source: str) -> tuple[Paraphrase, 
 
 
 _MODULES = {
-    "tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9, tune_10, tune_11),
+    "tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9, tune_10, tune_11, tune_12),
     "test": (test,),
 }
 

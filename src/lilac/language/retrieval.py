@@ -193,7 +193,7 @@ class ExemplarIndex:
         cleaned = (hygiene.check(t)[0] for t in texts)
         corrected = [self.speller.correct(t) for t in cleaned if t is not None]
         if self.grounder:
-            from lilac.language.grounding import parse_ahead
+            from lilac.language.parsing import parse_ahead
 
             parse_ahead(corrected)
         if hasattr(self.encoder, "prepare"):
