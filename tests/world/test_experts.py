@@ -61,3 +61,35 @@ def test_open_drawer_expert_recovers_from_shoves(sim):
         return action
 
     assert _run(sim, expert, tracker, 500, disturb=shove)
+
+
+def test_a_persons_expert_lines_up_beside_the_book_instead_of_rising_past_its_spine(sim):
+    """Off the approach line with the fingers at the spine, rising (the demonstrator's way back to
+    the point above) lifts the book with the lower finger; a person lines up where the hand is."""
+    from lilac.world.experts import ExpertConfig
+    from lilac.world.tasks import book_axes, grasp_point, holds
+
+    sim.reset(scene_seed(0, "insert-book", 2))
+    person = make_expert("insert-book", seed=2, config=ExpertConfig(approach_cone=0.5, line_up_beside=True))
+    for _ in range(300):  # head for the spine until the hand is 1-2 cm before it
+        sim.step(person.act(sim))
+        along = float(np.dot(grasp_point(sim, "insert-book") - sim.tcp_pose()[0], book_axes(sim)[0]))
+        if person.phase == "approach" and along < 0.02:
+            break
+    assert person.phase == "approach" and along < 0.02
+    for _ in range(3):  # a hand that slips 3 cm along the spine, off the line
+        sim.step(np.array([0.01, 0, 0, 0, 0, 0, 0.0]))
+    shelf_height, snapshot = sim.position("book")[2], sim.snapshot()
+
+    demonstrator = make_expert("insert-book", seed=2, config=ExpertConfig(noise=0.0))
+    demonstrator.act(sim)
+    assert demonstrator.phase == "pregrasp" and demonstrator.act(sim)[2] > 0.005  # it would rise
+    sim.restore(snapshot)
+    for _ in range(150):
+        action = person.act(sim)
+        assert person.phase != "pregrasp"  # lining up or backing out, never the climb back above
+        sim.step(action)
+        if holds(sim, "book"):
+            break
+        assert abs(sim.position("book")[2] - shelf_height) < 0.005  # the book stays on its shelf
+    assert holds(sim, "book")

@@ -57,6 +57,9 @@ class OperatorConfig:
     """How close (metres) to the grasp pose the operator is content to close the hand."""
     approach_cone: float = 0.5
     """Heading for an object, sideways offset (m) it corrects on the way per metre still to descend."""
+    line_up_beside: bool = True
+    """Off the line near the object, line up sideways where it is (backing out first if the fingers
+    are around it) rather than rise beside it and start again from above, dragging it along."""
     # --- speaking (LILAC only)
     fit_threshold: float = 0.75
     """The current space "cannot do it" when cos(a*, B B^T a*) is below this..."""
@@ -143,6 +146,7 @@ class SimulatedOperator:
             position_tolerance=config.grasp_tolerance,
             angle_tolerance=max(ExpertConfig().angle_tolerance, 10 * config.grasp_tolerance),
             approach_cone=config.approach_cone,
+            line_up_beside=config.line_up_beside,
         )
         self.expert = make_expert(task, seed=seed, config=expert_config)
         self._wanted: deque[np.ndarray] = deque(maxlen=config.lag_ticks + 1)

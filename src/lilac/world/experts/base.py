@@ -31,6 +31,13 @@ class ExpertConfig:
     # demonstrator's way, down the line only (off it, back to the point above). A person heading
     # for an object uses a cone: it descends and corrects sideways at once (the study's operator).
     approach_cone: float = 0.0
+    # Off the line near the object: False, the demonstrator's way, back to the point above it
+    # (rising beside it first); True, a person's way (the study's operator): line up sideways at
+    # that depth, backing out along the line first if the fingers are already around the object.
+    line_up_beside: bool = False
+
+
+BACK_OUT = 0.02  # metres before the grasp point: closer than this, the fingers are around the object
 
 
 class Expert:
@@ -133,8 +140,16 @@ class Expert:
             slow = float(np.clip(along / 0.05, 0.25, 1.0))
             return self.servo(sim, pos, rot, slow=slow), GRIPPER_NONE
         self.phase = "pregrasp"
-        pre = pos - approach * clearance
-        return self._via_safe_height(sim, pre, rot), GRIPPER_NONE
+        if self.config.line_up_beside and -0.01 < along < clearance and lateral < clearance:
+            # Near the object and off its line: line up sideways at this depth, as a person does,
+            # backing out first if the fingers are already around it. Rising or sliding away from
+            # here drags the object with the fingers (one under a book's spine lifts the book).
+            if along < BACK_OUT or (self.phase == "back out" and along < 2 * BACK_OUT - 0.005):
+                self.phase = "back out"  # to twice the margin, so a lined-up hand is not at its edge
+                return self.servo(sim, tcp - approach * (2 * BACK_OUT - along), tcp_rot), GRIPPER_NONE
+            self.phase = "sideways"
+            return self.servo(sim, pos - approach * along, rot), GRIPPER_NONE
+        return self._via_safe_height(sim, pos - approach * clearance, rot), GRIPPER_NONE
 
     def _via_safe_height(self, sim: DeskSim, goal, rot, safe_z: float = 0.24) -> np.ndarray:
         """Go to ``goal``; while it is far away horizontally, travel at ``safe_z`` or higher."""
