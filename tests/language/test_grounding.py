@@ -210,3 +210,6 @@ def test_the_robots_own_words_and_act_cues_are_not_wordnet_things_and_kinds_of_t
     m = grounded.match("carry the toy robot over to the shelf")  # a kind of robot, not this one
     assert not m.accepted and "toy robot" in m.reason
     assert grounded.match("lower the robot arm a little").accepted
+    assert grounded.match("hit the brakes").act == "stop"
+    for text in ("move left in small steps", "swing towards the window side a bit", "tip the nose down a bit"):
+        assert grounded.match(text).accepted, text  # steps, a side, the gripper's nose: no things

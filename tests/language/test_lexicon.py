@@ -19,3 +19,8 @@ def test_body_parts_are_left_to_the_robot():
     for word in ("fingertip", "knuckle", "palm"):
         assert not names_a_thing(word), word
     assert names_a_thing("nails")  # a body word that is also a thing keeps its thing senses
+
+
+def test_a_plural_is_read_as_its_singular_unless_wordnet_lists_it_as_a_thing_of_its_own():
+    assert not names_a_thing("steps") and not names_a_thing("knuckles")  # a step, not a staircase
+    assert names_a_thing("pliers") and names_a_thing("tongs")

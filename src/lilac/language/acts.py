@@ -85,7 +85,7 @@ CUES = {
         "reverse": r"reverse|opposite|invert|(other|wrong) (way|direction)|(flip|switch) (the |that )?direction",
         "restart": r"restart|reset|(start|begin) (over|again|from)|from (the )?(top|beginning|start|scratch)|original"
         r"|back to (the )?(start|beginning|instruction|plan)|square one|slate",
-        "stop": r"stop|halt|freeze|pause|brake|hold it (right )?there",
+        "stop": r"stop|halt|freeze|pause|brakes?|hold it (right )?there",
     }),
     # What an act applies to, when no act verb is said: "drop the most recent correction".
     "object": _cues({"undo": r"correction", "restart": r"corrections"}),

@@ -12,7 +12,7 @@ English pipeline tags the words and finds compounds ("salt shaker"), then
    one of the robot's words narrowed to a kind of thing ("the toy robot"); it names a physical
    thing when WordNet says so (``lexicon``: "nails", "mittens", "spinning top") or the sentence
    encoder does (a vote of its nearest example words, ``THING_EXAMPLES`` from the tune split vs
-   the robot's words: typos and words WordNet lacks, "kettel", "play-doh"); if so, whether
+   the robot's words: typos and words WordNet lacks, "bananna", "lapptop"); if so, whether
    it is close enough to a scene term to be that object by another name (``SYNONYM_SIMILARITY``;
    looser, ``COLOURED_SYNONYM_SIMILARITY``, when a colour said with it fits scene objects);
 3. anything left is not on the desk: the utterance is refused, naming it.
@@ -38,10 +38,14 @@ NON_OBJECT_NOUNS = frozenset(
     """bit touch tad moment way side direction right left front bottom place piece one gripper hand finger
     wrist arm robot tilt twist turn roll bank head slide clockwise counterclockwise anticlockwise correction
     beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift
-    centimetre inch couple base task plan sec second minute degree axis stack thing command mess mistake""".split()
+    centimetre inch couple base task plan sec second minute degree axis stack thing command mess mistake
+    jaw nose fingertip""".split()
 )
 # The robot's own body: what a part "of" them names is the robot too ("the nose of the gripper").
 ROBOT_NOUNS = frozenset("gripper hand finger wrist arm robot".split())
+# The robot's words that a noun before them can turn into a kind of thing ("the toy robot", "the
+# puzzle pieces", "the drill bit"); not directions or places ("the window side" is a side).
+KINDS = ROBOT_NOUNS | {"piece", "bit"}
 GENERIC = frozenset("one ones thing things".split())  # "the blue one", "the orange thing"
 NEGATIONS = frozenset({"not", "n't"})
 PRONOUN_OBJECTS = frozenset("it them that this those all everything".split())  # "scrap that", "tug it"
@@ -78,9 +82,8 @@ def _describes_a_scene_object(token, covered: list[bool]) -> bool:
 
 def _kind_of(token, covered: list[bool]) -> bool:
     """One of the robot's words narrowed by a noun to a kind of thing ("the toy robot", "the puzzle
-    pieces"), not to a part of the robot or of a scene object ("the robot arm", "the drawer side"),
-    and not a generic word's ("the cactus thing" is said of the plant)."""
-    return token.lemma_.lower() not in GENERIC and any(
+    pieces"), not to a part of the robot or of a scene object ("the robot arm", "the drawer bit")."""
+    return token.lemma_.lower() in KINDS and any(
         c.dep_ == "compound"
         and c.pos_ in ("NOUN", "PROPN")
         and not covered[c.i]
@@ -327,7 +330,8 @@ class SceneGrounder:
     def _wordnet_thing(word: str) -> bool:
         """WordNet's verdict, except on the robot's own words and the dialogue acts' cue words,
         which name things elsewhere ("a slide", "a reset button") but not when said to the robot."""
-        if any(form in NON_OBJECT_NOUNS for form in singulars(word)) or not without_cues(word).strip():
+        forms = singulars(word)
+        if any(form in NON_OBJECT_NOUNS or not without_cues(form).strip() for form in forms):
             return False
         return names_a_thing(word)
 

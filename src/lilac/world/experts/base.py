@@ -144,8 +144,10 @@ class Expert:
             # Near the object and off its line: line up sideways at this depth, as a person does,
             # backing out first if the fingers are already around it. Rising or sliding away from
             # here drags the object with the fingers (one under a book's spine lifts the book).
-            if along < BACK_OUT or (self.phase == "back out" and along < 2 * BACK_OUT - 0.005):
-                self.phase = "back out"  # to twice the margin, so a lined-up hand is not at its edge
+            if along < BACK_OUT:
+                # Aimed at twice the margin: a target at the margin itself is reached in ever
+                # smaller steps and never passed, and the hand would stop there.
+                self.phase = "back out"
                 return self.servo(sim, tcp - approach * (2 * BACK_OUT - along), tcp_rot), GRIPPER_NONE
             self.phase = "sideways"
             return self.servo(sim, pos - approach * along, rot), GRIPPER_NONE
