@@ -21,7 +21,8 @@ def _allowed() -> set[str]:
 
 
 def _regex_words(pattern: str) -> set[str]:
-    return set(words(re.sub(r"\\b|[()|?]", " ", pattern.replace("'?", "'"))))
+    pattern = re.sub(r"(\w)s\?", r"\1", pattern.replace("'?", "'"))  # an optional plural: its singular
+    return set(words(re.sub(r"\\b|[()|?]", " ", pattern)))
 
 
 def test_no_tuned_word_list_holds_a_word_only_the_test_split_uses():

@@ -82,5 +82,6 @@ def test_the_tune_split_is_the_default_support_and_each_item_knows_its_writer():
         "tune_10",
         "tune_11",
         "tune_12",
+        "tune_13",
     }
     assert {p.source for p in paraphrases("test")} == {"test"}

@@ -38,6 +38,7 @@ from lilac.data.splits import (
     tune_10,
     tune_11,
     tune_12,
+    tune_13,
 )
 
 SPLITS = ("tune", "test")
@@ -64,7 +65,22 @@ def _table(kind: str, rows: dict[str, tuple], source: str) -> tuple[Paraphrase, 
 
 
 _MODULES = {
-    "tune": (tune_0, tune_1, tune_2, tune_3, tune_4, tune_5, tune_6, tune_7, tune_8, tune_9, tune_10, tune_11, tune_12),
+    "tune": (
+        tune_0,
+        tune_1,
+        tune_2,
+        tune_3,
+        tune_4,
+        tune_5,
+        tune_6,
+        tune_7,
+        tune_8,
+        tune_9,
+        tune_10,
+        tune_11,
+        tune_12,
+        tune_13,
+    ),
     "test": (test,),
 }
 

@@ -39,7 +39,7 @@ NON_OBJECT_NOUNS = frozenset(
     wrist arm robot tilt twist turn roll bank head slide clockwise counterclockwise anticlockwise correction
     beginning start instruction please dispose scratch undo reverse halt pause me scoot nudge shift
     centimetre inch couple base task plan sec second minute degree axis stack thing command mess mistake
-    jaw nose fingertip""".split()
+    nose fingertip""".split()
 )
 # The robot's own body: what a part "of" them names is the robot too ("the nose of the gripper").
 ROBOT_NOUNS = frozenset("gripper hand finger wrist arm robot".split())
