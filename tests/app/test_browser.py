@@ -203,9 +203,10 @@ def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_ser
         page.wait_for_timeout(1200)
         page.keyboard.up(key)
         wait_for(page, lambda: np.linalg.norm(np.array(view()["hand"]) - np.array(state()["ee"])) < 0.003, 5, "rest")
-        moved = np.array(view()["hand"])
+        drawn = view()  # one frame's report: the hand may still creep within the rest tolerance
+        moved = np.array(drawn["hand"])
         assert np.linalg.norm(moved - hand) > 0.01, f"the drawn hand moved {np.linalg.norm(moved - hand):.4f} m"
-        assert np.allclose(view()["inset"]["target"], moved, atol=1e-4)
+        assert np.allclose(drawn["inset"]["target"], moved, atol=1e-4)
         after = canvas_shot(page)
         assert (np.abs(after - before).max(axis=2) > 40).sum() > 300, "the picture did not change as the hand moved"
         rect = view()["inset"]["rect"]
