@@ -50,7 +50,7 @@ def menagerie(kind, size, mass, lilac_gripper: bool):
     for body in spec.bodies:
         body.gravcomp = 1
     if lilac_gripper:
-        from lilac.world.scene import GRIPPER_STIFFNESS
+        from lilac.world.scene import GRIPPER_STIFFNESS, IMPRATIO
 
         grip = spec.actuator("gripper")
         grip.gainprm[0], grip.biasprm[1], grip.biasprm[2] = (
@@ -63,7 +63,7 @@ def menagerie(kind, size, mass, lilac_gripper: bool):
     _add_object(spec, kind, size, mass)
     model = spec.compile()
     if lilac_gripper:  # the contact model of lilac's desk, too
-        model.opt.cone, model.opt.impratio = mujoco.mjtCone.mjCONE_ELLIPTIC, 10.0
+        model.opt.cone, model.opt.impratio = mujoco.mjtCone.mjCONE_ELLIPTIC, IMPRATIO
     arm = [model.actuator(f"actuator{i}").id for i in range(1, 8)]
     grip = model.actuator("gripper").id
     fingers = [model.joint(n).qposadr[0] for n in ("finger_joint1", "finger_joint2")]

@@ -93,3 +93,24 @@ def test_a_persons_expert_lines_up_beside_the_book_instead_of_rising_past_its_sp
             break
         assert abs(sim.position("book")[2] - shelf_height) < 0.005  # the book stays on its shelf
     assert holds(sim, "book")
+
+
+def test_a_pinched_book_does_not_turn_in_the_grip_while_the_hand_holds_still(sim):
+    """Friction holds: a person lines the book up for seconds, and it must not creep round in the
+    pinch meanwhile (with the solver's default friction impedance it turned 3.9 degrees in 6 s)."""
+    from lilac.world.rotations import rotvec_between
+    from lilac.world.tasks import holds
+
+    sim.reset(scene_seed(0, "insert-book", 0))
+    expert = make_expert("insert-book", seed=0)
+    for _ in range(400):  # grasp, lift and stand the book up, to where the line-up starts
+        action = expert.act(sim)
+        if expert.phase == "line up":
+            break
+        sim.step(action)
+    assert expert.phase == "line up" and holds(sim, "book")
+    before = sim.rotation("book").copy()
+    for _ in range(60):
+        sim.step(np.zeros(7))
+    turned = np.degrees(np.linalg.norm(rotvec_between(before, sim.rotation("book"))))
+    assert holds(sim, "book") and turned < 1.5, f"the book turned {turned:.2f} degrees in the pinch"

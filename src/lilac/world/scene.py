@@ -15,7 +15,7 @@ from lilac.world.objects import add_objects
 _WORLD_XML = """
 <mujoco model="lilac_desk">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="{impratio}"/>
   <visual>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="2048"/>
@@ -71,6 +71,9 @@ def _look_at_quat(pos, target, right_hint) -> np.ndarray:
 
 
 GRIPPER_STIFFNESS = 3000.0  # N/m of the gripper servo on the fingers' mean opening
+# Friction-to-normal impedance: MuJoCo's soft friction lets a held object creep under a steady
+# load; at the usual 10 a book pinched at its spine turns 0.65 degrees a second (docs/world.md).
+IMPRATIO = 100.0
 
 
 def _panda_spec() -> mujoco.MjSpec:
@@ -78,6 +81,7 @@ def _panda_spec() -> mujoco.MjSpec:
     folder = panda_model_dir()
     panda = mujoco.MjSpec.from_file(str(folder / "panda.xml"))
     panda.meshdir = str(folder / "assets")
+    panda.option.impratio = IMPRATIO  # the desk's, so attaching the arm does not warn of a conflict
     for body in panda.bodies:
         body.gravcomp = 1  # the real arm runs gravity compensation; without it the arm sags ~1 cm
     # The stock gripper squeezes with ~1 N; a real Panda hand grips with up to 70 N. This servo
@@ -107,7 +111,7 @@ def _add_panda(spec):
 def world_spec() -> mujoco.MjSpec:
     """The room without its furniture: light, floor, the cameras and the robot's mount."""
     cameras = "\n    ".join(_camera_xml(name, *cam) for name, cam in CAMERAS.items())
-    return mujoco.MjSpec.from_string(_WORLD_XML.replace("{cameras}", cameras))
+    return mujoco.MjSpec.from_string(_WORLD_XML.replace("{cameras}", cameras).replace("{impratio}", f"{IMPRATIO:g}"))
 
 
 def build_spec() -> mujoco.MjSpec:
