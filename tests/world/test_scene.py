@@ -91,3 +91,26 @@ def test_fixtures_move_with_the_seed_in_physics_and_state(sim):
     sim.reset(6)
     moved = np.abs(sim.state() - first) > 1e-4
     assert moved[names.index("trash_bin_x")] and moved[names.index("bowl_y")]
+
+
+def test_marbles_wedged_in_a_cup_tipped_past_horizontal_fall_out(sim):
+    """The end of a study episode (LILAC, water-plant, scene 2048911533) under the earlier marble
+    friction: the cup held at 113 degrees for 25 s with all six marbles wedged across it. Glass must
+    not hold like that; with the shipped friction they leave within 2 s (before: all six stayed)."""
+    from pathlib import Path
+
+    saved = np.load(Path(__file__).parent / "data" / "marble_wedge.npz")
+    sim.reset(int(saved["scene_seed"]))
+    snap = sim.snapshot()
+    snap["physics"], snap["body_pos"] = saved["physics"], saved["body_pos"]
+    snap["controller"] = (saved["q_target"], saved["target_pos"], saved["target_rot"], float(saved["grip_target"]))
+    sim.restore(snap)
+
+    def in_cup() -> int:
+        return int(np.sum(np.linalg.norm(sim.marble_positions() - sim.position("yellow_cup"), axis=1) < 0.12))
+
+    up = sim.rotation("yellow_cup")[:, 2]
+    assert np.degrees(np.arccos(up[2])) > 110 and in_cup() == len(MARBLES)
+    for _ in range(20):
+        sim.step(np.zeros(7))
+    assert in_cup() == 0

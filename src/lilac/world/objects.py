@@ -306,7 +306,12 @@ def _add_plant(world):
             size=[L.MARBLE_RADIUS, 0, 0],
             rgba=list(glass),
             mass=L.MARBLE_MASS,
-            friction=[0.6, 0.003, 0.0003],
+            # Glass on glass or a glazed cup: 0.4 in every marble contact (priority 1 makes the
+            # marble's friction the contact's, not the max with the cup's 1.0). At 1.0 and with the
+            # stiff friction of IMPRATIO, three marbles across the cup wedge between its walls and
+            # stay in a cup tipped past horizontal (docs/world.md).
+            friction=[0.4, 0.003, 0.0003],
+            priority=1,
         )
 
     bowl = world.add_body(name="bowl", pos=[L.BOWL.x, L.BOWL.y, 0])
