@@ -6,7 +6,8 @@ import pytest
 from lilac.world.controller import GRIPPER_OPEN_CMD
 from lilac.world.experts import make_expert
 from lilac.world.rollout import run_expert_episode, scene_seed
-from lilac.world.tasks import TASKS, SubtaskTracker
+from lilac.world.rotations import rotvec_between
+from lilac.world.tasks import TASKS, SubtaskTracker, holds
 
 
 @pytest.mark.parametrize("task", TASKS)
@@ -67,7 +68,7 @@ def test_a_persons_expert_lines_up_beside_the_book_instead_of_rising_past_its_sp
     """Off the approach line with the fingers at the spine, rising (the demonstrator's way back to
     the point above) lifts the book with the lower finger; a person lines up where the hand is."""
     from lilac.world.experts import ExpertConfig
-    from lilac.world.tasks import book_axes, grasp_point, holds
+    from lilac.world.tasks import book_axes, grasp_point
 
     sim.reset(scene_seed(0, "insert-book", 2))
     person = make_expert("insert-book", seed=2, config=ExpertConfig(approach_cone=0.5, line_up_beside=True))
@@ -98,9 +99,6 @@ def test_a_persons_expert_lines_up_beside_the_book_instead_of_rising_past_its_sp
 def test_a_pinched_book_does_not_turn_in_the_grip_while_the_hand_holds_still(sim):
     """Friction holds: a person lines the book up for seconds, and it must not creep round in the
     pinch meanwhile (with the solver's default friction impedance it turned 3.9 degrees in 6 s)."""
-    from lilac.world.rotations import rotvec_between
-    from lilac.world.tasks import holds
-
     sim.reset(scene_seed(0, "insert-book", 0))
     expert = make_expert("insert-book", seed=0)
     for _ in range(400):  # grasp, lift and stand the book up, to where the line-up starts

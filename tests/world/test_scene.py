@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import mujoco
 import numpy as np
 
@@ -97,8 +99,6 @@ def test_marbles_wedged_in_a_cup_tipped_past_horizontal_fall_out(sim):
     """The end of a study episode (LILAC, water-plant, scene 2048911533) under the earlier marble
     friction: the cup held at 113 degrees for 25 s with all six marbles wedged across it. Glass must
     not hold like that; with the shipped friction they leave within 2 s (before: all six stayed)."""
-    from pathlib import Path
-
     saved = np.load(Path(__file__).parent / "data" / "marble_wedge.npz")
     sim.reset(int(saved["scene_seed"]))
     snap = sim.snapshot()

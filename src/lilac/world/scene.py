@@ -15,7 +15,7 @@ from lilac.world.objects import add_objects
 _WORLD_XML = """
 <mujoco model="lilac_desk">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="{impratio}"/>
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic"/>
   <visual>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="2048"/>
@@ -111,7 +111,9 @@ def _add_panda(spec):
 def world_spec() -> mujoco.MjSpec:
     """The room without its furniture: light, floor, the cameras and the robot's mount."""
     cameras = "\n    ".join(_camera_xml(name, *cam) for name, cam in CAMERAS.items())
-    return mujoco.MjSpec.from_string(_WORLD_XML.replace("{cameras}", cameras).replace("{impratio}", f"{IMPRATIO:g}"))
+    spec = mujoco.MjSpec.from_string(_WORLD_XML.replace("{cameras}", cameras))
+    spec.option.impratio = IMPRATIO
+    return spec
 
 
 def build_spec() -> mujoco.MjSpec:
