@@ -88,7 +88,8 @@ def test_an_existing_run_is_replaced_only_with_force_and_only_once_the_new_one_i
 
 
 @pytest.mark.parametrize(
-    ("flag", "value"), [("--epochs", "0"), ("--val-episodes", "0"), ("--val-episodes", "-1"), ("--lr", "0")]
+    ("flag", "value"),
+    [("--epochs", "0"), ("--val-episodes", "0"), ("--val-episodes", "-1"), ("--lr", "0"), ("--hidden", "0")],
 )
 def test_settings_that_cannot_train_are_one_line_errors_that_write_nothing(tiny_dataset, tmp_path, capsys, flag, value):
     out = tmp_path / "run"
@@ -156,6 +157,16 @@ def test_a_run_given_the_orientation_axes_reads_them_from_the_world_state(tiny_d
     moved = policy.act(state, z=[0.5, 0.0])
     state[state_names().index("book_xaxis_z")] = 0.9  # the book stood up: only a run that sees the axes notices
     assert not np.allclose(policy.act(state, z=[0.5, 0.0]), moved)
+
+
+def test_the_width_of_the_model_is_a_training_setting(tiny_dataset, encoder, sim, tmp_path):
+    wide = train(tiny_dataset, tmp_path / "wide", QUICK, encoder=encoder, progress=False)
+    narrow = train(tiny_dataset, tmp_path / "narrow", replace(QUICK, hidden=16), encoder=encoder, progress=False)
+    assert read_config(tmp_path / "narrow")["model"]["hidden"] == 16 and narrow["parameters"] < wide["parameters"]
+    policy = Policy.load(tmp_path / "narrow", encoder=encoder)  # the run rebuilds the width it was trained with
+    policy.set_instruction("open the drawer")
+    sim.reset(3)
+    assert np.isfinite(policy.act(sim.state(), z=[0.5, 0.0])).all()
 
 
 def test_the_paper_preset_is_one_flag_and_other_flags_still_change_it(tiny_dataset, encoder, sim, tmp_path, capsys):

@@ -47,6 +47,8 @@ class TrainConfig:
     """std: divide each action dimension by its std; unit: scale each action to unit length (original)."""
     latent_dim: int = 2
     """Joystick axes (latent models)."""
+    hidden: int = 128
+    """Width of every MLP (m in the paper: 128)."""
     labeler: Literal["offline", "manual", "llm"] = "offline"
     """Who labels alpha for each exemplar: offline, manual (the dataset's true kinds) or llm."""
     correction_axes: int | None = None
@@ -149,6 +151,7 @@ def check_config(config: TrainConfig) -> None:
             ("--lr must be a positive number", not config.lr > 0),
             ("--weight-decay must be a number at least 0", not config.weight_decay >= 0),
             ("--latent-dim must be at least 1", config.latent_dim < 1),
+            ("--hidden must be at least 1", config.hidden < 1),
         )
         if bad
     ]
@@ -189,6 +192,7 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool) ->
         state_dim=len(data.state_names),
         language_dim=embeddings.shape[1],
         latent_dim=config.latent_dim,
+        hidden=config.hidden,
         correction_axes=config.correction_axes if config.model != "imitation" else None,
         hand_relative=config.hand_relative,
         positions=(len(names) - OBJECTS_FROM - sum(map(is_orientation, names))) // 3,
