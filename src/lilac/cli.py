@@ -29,6 +29,7 @@ COMMANDS: dict[tuple[str, ...], tuple[type, Callable]] = {
     ("study",): (study_commands.StudyArgs, study_commands.run_study),
     ("study", "compare"): (study_commands.CompareArgs, study_commands.run_compare),
     ("study", "combine"): (study_commands.CombineArgs, study_commands.run_combine),
+    ("study", "trace"): (study_commands.TraceArgs, study_commands.run_trace),
     ("serve",): (app_commands.ServeArgs, app_commands.serve),
     ("demo",): (app_commands.DemoArgs, app_commands.demo),
     ("world", "check"): (world_commands.CheckArgs, world_commands.check),

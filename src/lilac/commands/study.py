@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
@@ -78,4 +80,46 @@ def run_combine(args: CombineArgs) -> int:
     from lilac.study.report import markdown
 
     print(markdown(combine(args.studies, args.out)) + f"\nwrote {args.out}")
+    return 0
+
+
+@dataclass
+class TraceArgs:
+    """Trace one episode of a study tick by tick: the operator's phase, fit, stick and words, the hand
+    and the task's object, the subtasks (JSON lines, then the episode's record)."""
+
+    task: str
+    """The task of the episode."""
+    scene_seed: int
+    """The scene, as a study's episodes.jsonl names it (``scene_seed``)."""
+    runs: Path = Path("out/study/runs")
+    """Directory holding imitation/, lila/ and lilac/ runs (a study's --runs)."""
+    condition: Literal["imitation", "lila", "lilac"] = "lilac"
+    """Which main condition to run."""
+    preset: Literal["perfect", "default", "sloppy"] = "default"
+    """Operator preset (the study's)."""
+    max_seconds: float = 60.0
+    """Time limit, robot time (the study's)."""
+    out: Path | None = None
+    """Write the trace to this file instead of stdout."""
+
+
+def run_trace(args: TraceArgs) -> int:
+    from lilac.study.protocol import StudyConfig, conditions
+    from lilac.study.runner import Job, WorkerSpec, run_job
+    from lilac.world.tasks import get_task
+
+    get_task(args.task)  # an unknown task is a one-line error before anything loads
+    chosen = conditions(StudyConfig(tasks=(args.task,), conditions=(args.condition,), preset=args.preset))[0]
+    run = args.runs / chosen.model
+    if not run.is_dir():
+        raise FileNotFoundError(f"{run}: no {chosen.model} run here (--runs holds imitation/, lila/ and lilac/)")
+    spec = WorkerSpec(runs=((chosen.model, str(run)),), preset=args.preset, max_seconds=args.max_seconds)
+    with contextlib.ExitStack() as stack:
+        out = stack.enter_context(args.out.open("w")) if args.out else sys.stdout
+
+        def write(row: dict) -> None:
+            out.write(json.dumps(row) + "\n")
+
+        write({"episode": run_job(spec, Job(chosen, args.task, 0, args.scene_seed), trace=write)})
     return 0

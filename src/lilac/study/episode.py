@@ -18,6 +18,7 @@ from lilac.data.heldout import phrasings_by_meaning
 from lilac.data.utterances import INSTRUCTIONS
 from lilac.robot.desk import DeskRobot
 from lilac.study.operator import OperatorConfig, SimulatedOperator
+from lilac.study.trace import observe
 
 
 @dataclass(frozen=True)
@@ -81,8 +82,12 @@ def run_episode(
     max_seconds: float,
     on_tick=None,
     transcriber=None,
+    trace=None,
 ) -> EpisodeRecord:
-    """One episode; ``transcriber`` (a ``lilac.language.speech.Transcriber``) hears a spoken condition."""
+    """One episode; ``transcriber`` (a ``lilac.language.speech.Transcriber``) hears a spoken condition.
+
+    ``on_tick(sim)`` runs after every tick; ``trace(row)`` gets each tick's ``lilac.study.trace`` row.
+    """
     robot.reset(seed)
     sim = robot.sim  # what the simulated person sees
     policy.instruction, policy.stack = None, []
@@ -102,6 +107,7 @@ def run_episode(
     for tick in range(max_steps):
         state = robot.state()
         record.ee_path.append([round(float(v), 4) for v in robot.tcp_pose()[0]])
+        decision = None
         if policy.kind == "imitation":
             history.append(state)
             action = policy.act(np.stack(history))
@@ -111,10 +117,13 @@ def run_episode(
             action = policy.act(state, decision.z)
             action[6] = decision.gripper
         record.correction_ticks += bool(policy.stack)
+        row = trace and observe(tick, sim, task, decision and person, decision, policy)
         try:
             info = robot.step(action)
         except ValueError:
             record.unsafe_actions += 1
+            if trace:
+                trace(row | {"unsafe_action": True})
             continue
         record.safety_clips += bool(info["safety"]["clipped"])
         for kind, hit in info["safety"].items():
@@ -122,6 +131,9 @@ def run_episode(
                 record.safety_by_kind[kind] = record.safety_by_kind.get(kind, 0) + 1
         record.steps = tick + 1
         record.subtasks = track()
+        if trace:
+            limits = [kind for kind, hit in info["safety"].items() if hit is True and kind != "clipped"]
+            trace(row | {"subtasks": [name for name, done in record.subtasks.items() if done], "safety": limits})
         if on_tick:
             on_tick(sim)
         if record.subtasks["complete"]:

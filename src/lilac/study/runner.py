@@ -62,7 +62,7 @@ def _transcriber():
     return Transcriber(SpeechConfig(threads=1))
 
 
-def run_job(spec: WorkerSpec, job: Job, on_tick=None) -> dict:
+def run_job(spec: WorkerSpec, job: Job, on_tick=None, trace=None) -> dict:
     from lilac.robot.desk import process_robot
 
     condition = job.condition
@@ -75,6 +75,7 @@ def run_job(spec: WorkerSpec, job: Job, on_tick=None) -> dict:
         preset(condition.preset or spec.preset),
         spec.max_seconds,
         on_tick=on_tick,
+        trace=trace,
         transcriber=_transcriber() if condition.spoken else None,
     )
     return {"episode": job.episode, **record.as_dict()}
