@@ -107,9 +107,8 @@ class TraceArgs:
 def run_trace(args: TraceArgs) -> int:
     from lilac.study.protocol import StudyConfig, conditions
     from lilac.study.runner import Job, WorkerSpec, run_job
-    from lilac.world.tasks import get_task
 
-    get_task(args.task)  # an unknown task is a one-line error before anything loads
+    # An unknown task or preset is a one-line error here, before anything loads.
     chosen = conditions(StudyConfig(tasks=(args.task,), conditions=(args.condition,), preset=args.preset))[0]
     run = args.runs / chosen.model
     if not run.is_dir():

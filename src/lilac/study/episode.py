@@ -18,7 +18,7 @@ from lilac.data.heldout import phrasings_by_meaning
 from lilac.data.utterances import INSTRUCTIONS
 from lilac.robot.desk import DeskRobot
 from lilac.study.operator import OperatorConfig, SimulatedOperator
-from lilac.study.trace import observe
+from lilac.study.trace import observe, rounded
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,7 @@ def run_episode(
     max_steps = int(round(max_seconds * robot.control_hz))
     for tick in range(max_steps):
         state = robot.state()
-        record.ee_path.append([round(float(v), 4) for v in robot.tcp_pose()[0]])
+        record.ee_path.append(rounded(robot.tcp_pose()[0]))
         decision = None
         if policy.kind == "imitation":
             history.append(state)
@@ -117,7 +117,7 @@ def run_episode(
             action = policy.act(state, decision.z)
             action[6] = decision.gripper
         record.correction_ticks += bool(policy.stack)
-        row = trace and observe(tick, sim, task, decision and person, decision, policy)
+        row = trace and observe(tick, sim, task, person, decision, policy)
         try:
             info = robot.step(action)
         except ValueError:
@@ -126,20 +126,19 @@ def run_episode(
                 trace(row | {"unsafe_action": True})
             continue
         record.safety_clips += bool(info["safety"]["clipped"])
-        for kind, hit in info["safety"].items():
-            if hit is True and kind != "clipped":
-                record.safety_by_kind[kind] = record.safety_by_kind.get(kind, 0) + 1
+        limits = [kind for kind, hit in info["safety"].items() if hit is True and kind != "clipped"]
+        for kind in limits:
+            record.safety_by_kind[kind] = record.safety_by_kind.get(kind, 0) + 1
         record.steps = tick + 1
         record.subtasks = track()
         if trace:
-            limits = [kind for kind, hit in info["safety"].items() if hit is True and kind != "clipped"]
             trace(row | {"subtasks": [name for name, done in record.subtasks.items() if done], "safety": limits})
         if on_tick:
             on_tick(sim)
         if record.subtasks["complete"]:
             record.seconds_to_complete = round(record.steps / robot.control_hz, 2)
             break
-    record.ee_path.append([round(float(v), 4) for v in robot.tcp_pose()[0]])
+    record.ee_path.append(rounded(robot.tcp_pose()[0]))
     record.corrections, record.misunderstood = person.spoken, person.misunderstood
     record.misheard = channel.misheard if channel else 0
     return record

@@ -13,26 +13,26 @@ import numpy as np
 from lilac.world.tasks import get_task
 
 
-def _rounded(values, digits: int = 4) -> list[float]:
+def rounded(values, digits: int = 4) -> list[float]:
     return [round(float(v), digits) for v in np.asarray(values).reshape(-1)]
 
 
 def observe(tick: int, sim, task: str, person, decision, policy) -> dict:
-    """The tick as the operator met it, before the robot moved; ``person`` is None without an operator."""
+    """The tick as the operator met it, before the robot moved; ``decision`` is None without an operator."""
     body = get_task(task).object_body
     tcp, _ = sim.tcp_pose()
     row = {
         "tick": tick,
-        "tcp": _rounded(tcp),
+        "tcp": rounded(tcp),
         "gripper_opening": round(sim.gripper_opening(), 4),
-        body: _rounded(sim.position(body)),
+        body: rounded(sim.position(body)),
     }
-    if person is not None:
+    if decision is not None:
         current = policy.current
         row |= {
             "phase": person.expert.phase,  # of the task, as the operator's intent (its expert) sees it
             "fit": round(float(person.fit), 3),
-            "z": _rounded(decision.z, 3),
+            "z": rounded(decision.z, 3),
             "button": int(decision.gripper),
             "said": list(decision.said),
             "space": current.text if current is not None and policy.stack else None,  # a correction's words
