@@ -112,3 +112,26 @@ def test_a_pinched_book_does_not_turn_in_the_grip_while_the_hand_holds_still(sim
         sim.step(np.zeros(7))
     turned = np.degrees(np.linalg.norm(rotvec_between(before, sim.rotation("book"))))
     assert holds(sim, "book") and turned < 1.5, f"the book turned {turned:.2f} degrees in the pinch"
+
+
+def test_water_plant_expert_rocks_the_cup_when_the_marbles_stay_in(sim, monkeypatch):
+    """Scene 3956904162: tipped to full tilt, the marbles rest against the fingers over the cup's
+    mouth and stay in. Rocking the cup about the vertical lets them out; holding it still does not."""
+    import lilac.world.experts.water_plant as water_plant
+
+    def pour(rock_after: int) -> tuple[bool, set[str]]:
+        monkeypatch.setattr(water_plant, "ROCK_AFTER", rock_after)
+        sim.reset(3956904162)
+        expert, tracker, phases = make_expert("water-plant", seed=3956904162), SubtaskTracker("water-plant"), set()
+        for _ in range(300):
+            sim.step(expert.act(sim))
+            phases.add(expert.phase)
+            if tracker.update(sim)["complete"]:
+                return True, phases
+        return False, phases
+
+    shipped = water_plant.ROCK_AFTER
+    held_still, phases = pour(rock_after=10**6)
+    assert not held_still and "pour" in phases and "rock" not in phases
+    rocked, phases = pour(rock_after=shipped)
+    assert rocked and "rock" in phases

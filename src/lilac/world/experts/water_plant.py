@@ -22,10 +22,20 @@ POUR_ANGLE = np.radians(115)  # tipped past horizontal so the marbles roll out
 GRASP_ROT = apply_rotvec([0.0, 0.0, np.pi / 2], R_NEUTRAL)
 POUR_ROT = apply_rotvec([POUR_ANGLE, 0.0, 0.0], GRASP_ROT)
 POUR_OFFSET = np.array([0.0, 0.03, 0.0])  # the tipped cup's mouth lies to the hand's -y: aim it at the bowl
+# Now and then the marbles come to rest against the fingers over the mouth and stay in at full
+# tilt (docs/world.md). A person then rocks the cup: turning it about the vertical one way and the
+# other moves the mouth's lowest point past the fingers.
+ROCK_AFTER = 20  # ticks at the pour pose with the task not yet complete
+ROCK_ANGLE = np.radians(20)  # about the vertical, each way
+ROCK_TICKS = 8  # ticks each way
 
 
 class WaterPlantExpert(Expert):
     task = "water-plant"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.poured_ticks = 0  # ticks in the pour phase since the hand first reached the pour pose
 
     def decide(self, sim: DeskSim):
         tcp, tcp_rot = sim.tcp_pose()
@@ -34,6 +44,7 @@ class WaterPlantExpert(Expert):
             self.phase = "done"
             return self.servo(sim, [tcp[0], tcp[1], CARRY_Z], GRASP_ROT, slow=0.5), GRIPPER_NONE
         if not holds(sim, "yellow_cup"):
+            self.poured_ticks = 0
             action = self.grasp(sim, "yellow_cup", grasp_point(sim, self.task), GRASP_ROT, DOWN)
             if action is not None:
                 return action
@@ -48,4 +59,10 @@ class WaterPlantExpert(Expert):
             self.phase = "lower"
             return self.servo(sim, pour_at, GRASP_ROT, slow=0.5), GRIPPER_NONE
         self.phase = "pour"
-        return self.servo(sim, pour_at, POUR_ROT, slow=0.4), GRIPPER_NONE
+        if self.poured_ticks or self.at_pose(sim, pour_at, POUR_ROT, tolerance=0.02):
+            self.poured_ticks += 1
+        if self.poured_ticks <= ROCK_AFTER:
+            return self.servo(sim, pour_at, POUR_ROT, slow=0.4), GRIPPER_NONE
+        self.phase = "rock"
+        way = 1 if (self.poured_ticks - ROCK_AFTER) // ROCK_TICKS % 2 == 0 else -1
+        return self.servo(sim, pour_at, apply_rotvec([0.0, 0.0, way * ROCK_ANGLE], POUR_ROT), slow=0.6), GRIPPER_NONE
