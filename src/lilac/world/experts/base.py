@@ -3,7 +3,8 @@
 An expert is a function of the simulator's current state: each tick it looks at where the object,
 the target and the hand are and decides what to do next (``phase``), so it recovers from
 perturbations and can be asked "what next?" from any state, including ones it never produced.
-Its only memory is the seeded noise process that makes each demonstration a little different.
+Its memory is the seeded noise process that makes each demonstration a little different, and
+for water-plant how long it has held the cup at its pour pose.
 """
 
 from __future__ import annotations

@@ -26,8 +26,8 @@ POUR_OFFSET = np.array([0.0, 0.03, 0.0])  # the tipped cup's mouth lies to the h
 # tilt (docs/world.md). A person then rocks the cup: turning it about the vertical one way and the
 # other moves the mouth's lowest point past the fingers.
 ROCK_AFTER = 20  # ticks at the pour pose with the task not yet complete
-ROCK_ANGLE = np.radians(20)  # about the vertical, each way
-ROCK_TICKS = 8  # ticks each way
+ROCK_ANGLE = np.radians(15)  # about the vertical, each way
+ROCK_TICKS = 10  # per swing; the hand lags its target, so it swings to +15 and about -10 degrees
 
 
 class WaterPlantExpert(Expert):
@@ -44,19 +44,19 @@ class WaterPlantExpert(Expert):
             self.phase = "done"
             return self.servo(sim, [tcp[0], tcp[1], CARRY_Z], GRASP_ROT, slow=0.5), GRIPPER_NONE
         if not holds(sim, "yellow_cup"):
-            self.poured_ticks = 0
             action = self.grasp(sim, "yellow_cup", grasp_point(sim, self.task), GRASP_ROT, DOWN)
             if action is not None:
+                self.poured_ticks = 0
                 return action
         pour_at = np.array([bowl[0], bowl[1], POUR_Z]) + POUR_OFFSET
         tilt = float(np.linalg.norm(rotvec_between(GRASP_ROT, tcp_rot)))
         if np.linalg.norm(tcp[:2] - pour_at[:2]) > 0.015 and tilt < 0.2:
-            self.phase = "carry"
+            self.phase, self.poured_ticks = "carry", 0
             if tcp[2] < CARRY_Z - 0.03 and np.linalg.norm(tcp[:2] - pour_at[:2]) > 0.05:
                 return self.servo(sim, [tcp[0], tcp[1], CARRY_Z], GRASP_ROT), GRIPPER_NONE
             return self.servo(sim, [pour_at[0], pour_at[1], CARRY_Z], GRASP_ROT), GRIPPER_NONE
         if tcp[2] > POUR_Z + 0.01 and tilt < 0.2:
-            self.phase = "lower"
+            self.phase, self.poured_ticks = "lower", 0
             return self.servo(sim, pour_at, GRASP_ROT, slow=0.5), GRIPPER_NONE
         self.phase = "pour"
         if self.poured_ticks or self.at_pose(sim, pour_at, POUR_ROT, tolerance=0.02):
@@ -64,5 +64,5 @@ class WaterPlantExpert(Expert):
         if self.poured_ticks <= ROCK_AFTER:
             return self.servo(sim, pour_at, POUR_ROT, slow=0.4), GRIPPER_NONE
         self.phase = "rock"
-        way = 1 if (self.poured_ticks - ROCK_AFTER) // ROCK_TICKS % 2 == 0 else -1
-        return self.servo(sim, pour_at, apply_rotvec([0.0, 0.0, way * ROCK_ANGLE], POUR_ROT), slow=0.6), GRIPPER_NONE
+        way = 1 if (self.poured_ticks - ROCK_AFTER - 1) // ROCK_TICKS % 2 == 0 else -1
+        return self.servo(sim, pour_at, apply_rotvec([0.0, 0.0, way * ROCK_ANGLE], POUR_ROT)), GRIPPER_NONE
