@@ -123,12 +123,8 @@ def test_water_plant_expert_rocks_the_cup_when_the_marbles_stay_in(sim, monkeypa
         monkeypatch.setattr(water_plant, "ROCK_AFTER", rock_after)
         sim.reset(3956904162)
         expert, tracker, phases = make_expert("water-plant", seed=3956904162), SubtaskTracker("water-plant"), set()
-        for _ in range(300):
-            sim.step(expert.act(sim))
-            phases.add(expert.phase)
-            if tracker.update(sim)["complete"]:
-                return True, phases
-        return False, phases
+        done = _run(sim, expert, tracker, 300, disturb=lambda t, action: phases.add(expert.phase) or action)
+        return done, phases
 
     shipped = water_plant.ROCK_AFTER
     held_still, phases = pour(rock_after=10**6)
