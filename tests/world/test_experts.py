@@ -150,3 +150,65 @@ def test_water_plant_expert_rocks_the_cup_when_the_marbles_stay_in(sim, monkeypa
     assert not held_still and "pour" in phases and "rock" not in phases
     rocked, phases = pour(rock_after=shipped)
     assert rocked and "rock" in phases
+
+
+def _touching(sim, body: str, other: str) -> bool:
+    a, b = sim.model.body(body).id, sim.model.body(other).id
+    for i in range(sim.data.ncon):
+        c = sim.data.contact[i]
+        pair = {int(sim.model.geom_bodyid[c.geom1]), int(sim.model.geom_bodyid[c.geom2])}
+        if pair == {a, b}:
+            return True
+    return False
+
+
+def _insert_book_until(sim, expert, phase: str, ticks: int = 400) -> None:
+    for _ in range(ticks):
+        action = expert.act(sim)
+        if expert.phase == phase:
+            return
+        sim.step(action)
+    raise AssertionError(f"the expert never reached {phase!r}")
+
+
+def test_a_carried_book_that_strays_towards_the_bookshelf_passes_over_its_walls(sim):
+    """The book is carried above the bookshelf's walls, so a hand that strays towards the shelf on
+    the way (a person's stick is never exact) cannot knock the book against a wall's front edge."""
+    from lilac.world.experts import ExpertConfig
+
+    sim.reset(scene_seed(0, "insert-book", 5))
+    expert = make_expert("insert-book", seed=5, config=ExpertConfig(noise=0.0))
+    _insert_book_until(sim, expert, "carry")
+    strayed = 0
+    for _ in range(300):
+        action = expert.act(sim)
+        if expert.phase != "carry":
+            break
+        if strayed < 8:  # 4 cm towards the back of the slot, beside the carry
+            action, strayed = action + np.array([0, -0.005, 0, 0, 0, 0, 0]), strayed + 1
+        sim.step(action)
+        assert not _touching(sim, "book", "bookshelf"), f"the book hit the bookshelf at {sim.position('book')}"
+    assert strayed == 8 and holds(sim, "book")
+
+
+def test_a_book_pushed_in_askew_comes_back_out_along_the_line_and_goes_in(sim):
+    """Pushed across and on as it goes in, the book backs out along the slot's line and lines up
+    again, low in front of the slot, instead of lifting back over the walls to start the carry again."""
+    from lilac.world.experts import ExpertConfig
+    from lilac.world.tasks import book_offset_across_slot
+
+    sim.reset(scene_seed(0, "insert-book", 6))
+    expert, tracker = make_expert("insert-book", seed=6, config=ExpertConfig(noise=0.0)), SubtaskTracker("insert-book")
+    _insert_book_until(sim, expert, "insert")
+    for _ in range(3):  # someone pushes the hand 1.2 cm across the slot and 2 cm on towards it
+        sim.step(np.array([0.004, -0.007, 0, 0, 0, 0, 0.0]))
+    assert book_offset_across_slot(sim) > 0.006
+    height = sim.position("book")[2]
+    for _ in range(400):
+        action = expert.act(sim)
+        assert expert.phase != "carry"
+        sim.step(action)
+        assert sim.position("book")[2] < height + 0.03  # it stays low, in front of the slot
+        if tracker.update(sim)["complete"]:
+            break
+    assert tracker.update(sim)["complete"]

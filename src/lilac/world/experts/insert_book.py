@@ -28,9 +28,11 @@ from lilac.world.tasks import (
 
 POINT_RIGHT = apply_rotvec([-np.pi / 2, 0.0, 0.0], R_NEUTRAL)  # fingers towards -y, closing vertical
 HAND_UPRIGHT = apply_rotvec([0.0, np.pi / 2, 0.0], POINT_RIGHT)  # turned about the pointing axis
-LIFT_Z = 0.25  # book centre height while it turns upright: its lower half clears the side shelf
+LIFT_Z = 0.34  # book centre height while it turns upright and is carried: it clears the bookshelf
 RELEASE_FRACTION = 0.76  # share of the book's width inside the slot when the hand lets go
 HOME_FRACTION = 0.95  # pushed this far in
+LINE_UP_RADIUS = 0.012  # the book's centre this close (xy) to the line-up point: come down to it...
+LINE_UP_KEEP = 0.03  # ...and, coming down or going in, keep to it unless pushed this far off the line
 FINGERTIP_REACH = 0.019  # closed fingertips lie this far beyond the TCP along the pointing axis
 INWARD = np.asarray(L.SLOT_INWARD)
 
@@ -55,10 +57,12 @@ class InsertBookExpert(Expert):
         upright = book_tilt_deg(sim) < 20
         inside = book_inside_fraction(sim)
         tcp, _ = sim.tcp_pose()
+        book = sim.position("book")
         if completed(sim, self.task) or (upright and inside >= HOME_FRACTION - 0.01 and not held):
             self.phase = "done"
             return self.servo(sim, tcp - INWARD * 0.05, sim.tcp_pose()[1]), GRIPPER_OPEN_CMD
-        if upright and inside > 0.5 and (inside >= RELEASE_FRACTION - 0.02 or not held):
+        in_slot = inside > 0.5 and book[2] < L.BOOKSHELF_BASE + h  # between the walls, not above them
+        if upright and in_slot and (inside >= RELEASE_FRACTION - 0.02 or not held):
             return self._push_home(sim, held, opening, width_axis)
         if not held:
             yaw = _yaw(sim.rotation("book")) + np.pi / 2
@@ -66,7 +70,6 @@ class InsertBookExpert(Expert):
             action = self.grasp(sim, "book", grasp_point(sim, self.task), grasp_rot, width_axis, clearance=0.06)
             return action if action is not None else (np.zeros(6), GRIPPER_NONE)
 
-        book = sim.position("book")
         upright_rot = self._upright_target(sim)
         stand_z = L.BOOKSHELF_BASE + h / 2 + 0.008
         if not upright and book[2] < LIFT_Z - 0.01:
@@ -82,9 +85,14 @@ class InsertBookExpert(Expert):
         pre_insert = on_line + INWARD * (-w / 2 - 0.03)
         pre_insert[2] = stand_z
         lined_up = book_offset_across_slot(sim) < 0.0025 and abs(book[2] - stand_z) < 0.006 and book_tilt_deg(sim) < 3
-        entering = inside > 0.0 and book_offset_across_slot(sim) < 0.006
+        low = abs(book[2] - stand_z) < 0.02  # a book above the walls is not entering, however deep
+        entering = low and inside > 0.0 and book_offset_across_slot(sim) < 0.006
         if not entering and not (lined_up and _depth(book) > _depth(pre_insert) - 0.01):
-            if np.linalg.norm(book[:2] - pre_insert[:2]) > 0.012:
+            coming_down = self.phase in ("line up", "insert")
+            off = np.linalg.norm(book[:2] - pre_insert[:2])
+            if coming_down and _depth(book) > _depth(pre_insert):
+                off = book_offset_across_slot(sim)  # a book that went in askew comes back out along the line
+            if off > (LINE_UP_KEEP if coming_down else LINE_UP_RADIUS):
                 self.phase = "carry"  # at lifting height, clear of the side shelf
                 goal = np.array([pre_insert[0], pre_insert[1], max(book[2], LIFT_Z - 0.02)])
                 return self.servo_object(sim, "book", goal, upright_rot, slow=0.7), GRIPPER_NONE
