@@ -214,3 +214,19 @@ def test_improve_rules(bench, tiny_dataset, tiny_runs):
     )
     assert set(report) == {"before", "default"} and report["default"]["kept"] > 0
     assert all(0 <= row["instruction_fit"] <= 1.0001 for row in report.values())
+
+
+def test_study_grid(bench, tiny_dataset, tiny_runs, tmp_path):
+    from lilac.study.config import StudyConfig
+    from lilac.study.study import run_study
+
+    for training in (1, 2):  # two cells of one data seed; the tiny runs stand in for both trainings
+        config = StudyConfig(episodes=1, tasks=("open-drawer",), max_seconds=1.0, workers=1, videos=0, seed=training)
+        run_study(tiny_dataset, tmp_path / "grid" / f"study-0-{training}", config, runs=tiny_runs, progress=False)
+    report = bench("study_grid", "--root", tmp_path / "grid")
+    assert {(c["training_seed"], c["condition"]) for c in report["cells"]} == {
+        (t, c) for t in (1, 2) for c in ("imitation", "lila", "lilac")
+    }
+    lilac = report["spread"]["lilac"]
+    assert lilac["cells"] == 2 and lilac["complete"]["min"] <= lilac["complete"]["mean"] <= lilac["complete"]["max"]
+    assert set(lilac["lowest_task_complete_per_data_seed"]["0"]) == {"open-drawer"}
