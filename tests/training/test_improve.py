@@ -32,8 +32,8 @@ def test_the_instructions_space_moves_towards_the_corrected_motion(tiny_dataset,
     assert frames["dropped"] == {"after_failure": 20, "wrong_correction": 35, "still": 5 * 3 + 5}
     assert frames["kept"] == 2 * 35 + 15 == frames["kept_corrected"]
     before, after = Policy.load(tiny_run, encoder=encoder), Policy.load(out, encoder=encoder)
-    moved = fit(after, states, instruction, SIDEWAYS) - fit(before, states, instruction, SIDEWAYS)
-    assert moved > 0.2, moved
+    was, now = fit(before, states, instruction, SIDEWAYS), fit(after, states, instruction, SIDEWAYS)
+    assert now - was > 0.5 * (1 - was), (was, now)  # it closes at least half of what its space lacked
     # The correction keeps its meaning: its space still makes its own demonstrations' motion.
     shown = correction_demo(load(tiny_dataset), correction)
     assert fit(after, *shown[:1], correction, shown[1]) > fit(before, *shown[:1], correction, shown[1]) - 0.1
