@@ -37,6 +37,8 @@ RULES = {
     "drop-failed-episodes": {"failed": "drop"},
     "keep-failed-episodes": {"failed": "keep"},
     "corrected-frames-only": {"corrected_only": True},
+    "horizon-10": {"horizon": 10},
+    "fine-tune": {"fine_tune": True},
 }
 
 

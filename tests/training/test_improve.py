@@ -79,3 +79,22 @@ def test_improve_records_its_lineage_and_info_shows_it(tiny_dataset, tiny_run, h
     (tmp_path / "third-use-data").mkdir()
     with pytest.raises(Exception, match="was not made by lilac improve"):
         improve(out, [tiny_dataset], [root], tmp_path / "third", ImproveConfig(epochs=5), progress=False)
+
+
+def test_a_horizon_teaches_where_the_hand_went_over_the_next_frames():
+    """A stair of one-axis motions (a correction along x, then the instruction's space along y)
+    becomes the diagonal it made; the gripper's events stay on their own frames."""
+    import numpy as np
+
+    from lilac.training.improve import achieved
+
+    actions = np.zeros((4, 7))
+    actions[:2, 0], actions[2:, 1], actions[3, 6] = 0.01, 0.01, 1.0
+    np.testing.assert_array_equal(achieved(actions, 1), actions)
+    two = achieved(actions, 2)
+    np.testing.assert_allclose(two[1, :3], [0.005, 0.005, 0.0])
+    np.testing.assert_allclose(two[3, :3], [0.0, 0.01, 0.0])  # the last frame has only itself
+    np.testing.assert_array_equal(two[:, 6], actions[:, 6])
+    np.testing.assert_allclose(achieved(actions, 10)[0, :2], [0.005, 0.005])
+    with pytest.raises(ValueError, match="horizon must be at least 1"):
+        achieved(actions, 0)

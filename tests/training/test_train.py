@@ -225,3 +225,21 @@ def test_a_few_recorded_episodes_train_with_the_defaults(encoder, robot, tmp_pat
             session.tick()
         session.stop_recording()
         train(one, tmp_path / "run-one", TrainConfig(model="lilac"), encoder=encoder, progress=False)
+
+
+def test_fine_tuning_starts_from_the_runs_weights_and_refuses_another_model(tiny_dataset, tiny_runs, encoder, tmp_path):
+    import torch
+    from safetensors.torch import load_file
+
+    parent = tiny_runs / "lilac"
+    still = TrainConfig(model="lilac", epochs=1, lr=1e-12, val_episodes=3, init=str(parent))
+    train(tiny_dataset, tmp_path / "tuned", still, encoder=encoder, progress=False)
+    before, after = (load_file(str(run / "model.safetensors")) for run in (parent, tmp_path / "tuned"))
+    weights = [k for k in before if "running_" not in k and "num_batches" not in k]  # BatchNorm's statistics move
+    assert weights and all(torch.allclose(before[k], after[k], atol=1e-6) for k in weights)
+    scale = lambda run: json.loads((run / "config.json").read_text())["action_normalisation"]["scale"]  # noqa: E731
+    assert scale(tmp_path / "tuned") == scale(parent)  # its weights expect its action scale
+    with pytest.raises(RunError, match="another model or state"):
+        other = TrainConfig(model="lilac", epochs=1, init=str(tiny_runs / "lila"))
+        train(tiny_dataset, tmp_path / "x", other, encoder=encoder, progress=False)
+    assert not (tmp_path / "x").exists()

@@ -15,6 +15,9 @@ Which frames teach (docs/models.md has the choices and their measured effect):
   teach no direction;
 - every other frame, under a correction (popped as done, or in force at the end) or not.
 
+Each kept frame teaches the motion the robot executed there, or (``horizon`` H above 1) the mean
+of it and the next H - 1 executed motions of its stretch: where the hand went.
+
 The kept frames are written as a derived dataset (``NEW_RUN-use-data``, demonstrations one per
 contiguous run of kept frames), and the parent run's training configuration trains a new run on
 the training data plus it. The new run's ``config.json`` records its ``lineage``: the parent run,
@@ -40,6 +43,8 @@ MIN_TRANSLATION = 1e-3  # metres per frame: a hand moving slower than 1 cm/s sho
 MIN_ROTATION = 5e-3  # radians per frame
 WRONG = ("undo", "reverse")  # the acts that end a correction that was taken wrongly
 CONTROL_STREAM = 0xC0E7  # the generator seed of a control's expert demonstrations
+FINE_TUNE_EPOCHS = 10  # --fine-tune: passes over the training data and use, from the parent's weights...
+FINE_TUNE_LR = 1 / 3  # ...at this share of its learning rate
 MARKER = "improve.json"  # in a derived dataset: improve made it (and may replace it)
 
 
@@ -55,6 +60,12 @@ class ImproveConfig:
     """Frames under a correction then undone or reversed ("undo that", "no, the other way"): drop or keep."""
     corrected_only: bool = False
     """Teach the instruction only frames made under a correction (not those its own space already made)."""
+    fine_tune: bool = False
+    """Start from the parent's weights and train FINE_TUNE_EPOCHS at a third of its learning rate (unless --epochs),
+    instead of retraining from scratch."""
+    horizon: int = 1
+    """Teach each kept frame the mean executed motion of it and the frames after it in its stretch, this many in all
+    (1: its own motion; more: where the hand went, a correction's one axis and the stick's wobble averaged out)."""
     epochs: int | None = None
     """Epochs of the retraining; None: the parent run's setting."""
     seed: int | None = None
@@ -103,6 +114,17 @@ def kept_frames(use, actions: np.ndarray, config: ImproveConfig) -> tuple[np.nda
     return keep, counts
 
 
+def achieved(actions: np.ndarray, horizon: int) -> np.ndarray:
+    """Each frame's motion averaged with the ``horizon - 1`` after it (fewer at the end); the gripper as it was."""
+    if horizon < 1:
+        raise ValueError(f"horizon must be at least 1 frame, got {horizon}")
+    out = actions.copy()
+    totals = np.concatenate([np.zeros((1, 6)), np.cumsum(actions[:, :6], axis=0)])
+    ends = np.minimum(np.arange(len(actions)) + horizon, len(actions))
+    out[:, :6] = (totals[ends] - totals[: len(actions)]) / (ends - np.arange(len(actions)))[:, None]
+    return out
+
+
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """Contiguous [start, stop) runs of True."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
@@ -146,12 +168,13 @@ def derive(train: Dataset, use_roots: list[Path], out: Path, config: ImproveConf
                     )
                 others = [p for p in phrasings[task] if p != use.instruction]
                 for start, stop in _runs(keep):
+                    taught = achieved(actions[start:stop], config.horizon)
                     drawn = rng.permutation(len(others))[: pairs - 1]
                     instructions = [use.instruction, *(others[i] for i in sorted(drawn))]
                     origin = {"task": task, "use": str(root), "episode": row["episode_index"], "frames": [start, stop]}
                     recorder.begin_episode("demo", use.instruction, row["scene_seed"], instructions, origin=origin)
                     for i in range(start, stop):
-                        recorder.add_frame(data.states[part][i], actions[i])
+                        recorder.add_frame(data.states[part][i], taught[i - start])
                     recorder.end_episode()
                     per_task[task] = per_task.get(task, 0) + stop - start
                 totals["kept"] += int(keep.sum())
@@ -240,6 +263,8 @@ def parent_config(run: Path, config: ImproveConfig):
     trained = {k: tuple(v) if isinstance(v, list) else v for k, v in parent["train"].items()}
     train_config = TrainConfig(**trained)
     changes = {k: v for k, v in (("epochs", config.epochs), ("seed", config.seed)) if v is not None}
+    if config.fine_tune:
+        changes = {"epochs": FINE_TUNE_EPOCHS, "lr": train_config.lr * FINE_TUNE_LR, **changes, "init": str(run)}
     return parent, replace(train_config, **changes)
 
 

@@ -67,6 +67,9 @@ class TrainConfig:
     (the L1/L2 ratio of its z, less 1). The reconstruction is the same for any rotation of the latent
     space, so this only chooses the rotation: the one in which each state's demonstrated motion lies
     along one axis, which a person holding one key can make."""
+    init: str | None = None
+    """A run to start from, its weights and action scale (the same model and state): fine-tuning, as
+    `lilac improve --fine-tune` does; None: from scratch."""
     threads: int = 1
     """Torch threads. The models are small: a second thread mostly waits (on shared cores, 20x slower)."""
 
@@ -159,6 +162,18 @@ def train(
         return _train(data_dir, staging, config, encoder, progress, lineage)
 
 
+def _parent(config: TrainConfig, model_config: ModelConfig, state_names) -> dict:
+    """The run fine-tuning starts from: its config, weights and action scale, refused unless it is this model."""
+    from safetensors.torch import load_file
+
+    parent = run_dir.read_config(config.init)
+    if ModelConfig(**parent["model"]) != model_config or tuple(parent["state_names"]) != tuple(state_names):
+        raise run_dir.RunError(f"{config.init}: another model or state than this training's; start from one of these")
+    if parent["action_normalisation"]["mode"] != config.action_normalisation:
+        raise run_dir.RunError(f"{config.init}: its actions are normalised by {parent['action_normalisation']['mode']}")
+    return {**parent, "weights": load_file(str(Path(config.init) / "model.safetensors"))}
+
+
 def check_config(config: TrainConfig) -> None:
     """Refuse settings that cannot train, before any data is read."""
     wrong = [
@@ -228,7 +243,11 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool, li
             print(f"warning: {notes[-1]}", file=sys.stderr, flush=True)
     train_eps, val_eps = split_episodes(data, n_val, config.seed)
     is_train = np.isin(samples.episodes, list(train_eps))
-    scale = normaliser(samples.actions[is_train], config.action_normalisation)
+    parent = _parent(config, model_config, data.state_names) if config.init else None
+    if parent is not None:  # its weights expect its action scale
+        scale = np.asarray(parent["action_normalisation"]["scale"], dtype=samples.actions.dtype)
+    else:
+        scale = normaliser(samples.actions[is_train], config.action_normalisation)
     actions = normalise(samples.actions, config.action_normalisation, scale)
 
     lang = torch.from_numpy(embeddings)
@@ -254,6 +273,8 @@ def _train(data_dir, out: Path, config: TrainConfig, encoder, progress: bool, li
     from lilac.models.lilac import LatentActionModel
 
     model = ImitationPolicy(model_config) if config.model == "imitation" else LatentActionModel(model_config)
+    if parent is not None:
+        model.load_state_dict(parent["weights"])
     loss_fn = _imitation_loss if config.model == "imitation" else _latent_loss
     if config.model != "imitation" and config.axis_sparsity:  # in training only: validation scores the motion
         train_loss = lambda model, batch: _latent_loss(model, batch, config.axis_sparsity)  # noqa: E731
