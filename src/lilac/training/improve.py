@@ -61,7 +61,7 @@ class ImproveConfig:
     corrected_only: bool = False
     """Teach the instruction only frames made under a correction (not those its own space already made)."""
     fine_tune: bool = False
-    """Start from the parent's weights and train FINE_TUNE_EPOCHS at a third of its learning rate (unless --epochs),
+    """Start from the parent's weights and train 10 epochs (unless --epochs) at a third of its learning rate,
     instead of retraining from scratch."""
     horizon: int = 1
     """Teach each kept frame the mean executed motion of it and the frames after it in its stretch, this many in all

@@ -3,8 +3,9 @@
 The book lies flat on the low side shelf, its spine along the shelf's left edge, over the finger
 notch the lower finger reaches under it through. The hand
 points to the robot's right (-y) with one finger above and one below the spine, lifts, turns 90
-degrees about its pointing axis so the book stands upright, and slides it spine-out into the slot,
-as one shelves a book. It lets go with most of the book inside, closes, and pushes the spine home.
+degrees about its pointing axis so the book stands upright, carries it above the bookshelf's walls,
+comes down in front of the slot and slides it spine-out in, as one shelves a book. It lets go with
+most of the book inside, closes, and pushes the spine home.
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ class InsertBookExpert(Expert):
             if coming_down and _depth(book) > _depth(pre_insert):
                 off = book_offset_across_slot(sim)  # a book that went in askew comes back out along the line
             if off > (LINE_UP_KEEP if coming_down else LINE_UP_RADIUS):
-                self.phase = "carry"  # at lifting height, clear of the side shelf
+                self.phase = "carry"  # at lifting height, above the bookshelf's walls
                 goal = np.array([pre_insert[0], pre_insert[1], max(book[2], LIFT_Z - 0.02)])
                 return self.servo_object(sim, "book", goal, upright_rot, slow=0.7), GRIPPER_NONE
             self.phase = "line up"
