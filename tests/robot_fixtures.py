@@ -61,9 +61,14 @@ class Terminal:
     def __init__(self, argv: list[str], env: dict | None = None):
         import os
         import pty
+        import signal
 
         self.pid, self.fd = pty.fork()
         if self.pid == 0:  # the child: the pty is its controlling terminal
+            # As a person's shell starts it: a signal this test process blocks or ignores (left so by
+            # a library or an earlier test) would otherwise reach the command, and Ctrl-C do nothing.
+            signal.pthread_sigmask(signal.SIG_SETMASK, [])
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
             os.execvpe(argv[0], argv, env or os.environ)
         self.output = ""
         self._seen = 0
