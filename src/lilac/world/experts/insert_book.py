@@ -85,14 +85,15 @@ class InsertBookExpert(Expert):
         on_line = slot + INWARD * (opening - _depth(slot))  # the slot's opening, at its centre
         pre_insert = on_line + INWARD * (-w / 2 - 0.03)
         pre_insert[2] = stand_z
-        lined_up = book_offset_across_slot(sim) < 0.0025 and abs(book[2] - stand_z) < 0.006 and book_tilt_deg(sim) < 3
-        low = abs(book[2] - stand_z) < 0.02  # a book above the walls is not entering, however deep
-        entering = low and inside > 0.0 and book_offset_across_slot(sim) < 0.006
+        across, height_off = book_offset_across_slot(sim), abs(book[2] - stand_z)
+        lined_up = across < 0.0025 and height_off < 0.006 and book_tilt_deg(sim) < 3
+        low = height_off < 0.02  # a book above the walls is not entering, however deep
+        entering = low and inside > 0.0 and across < 0.006
         if not entering and not (lined_up and _depth(book) > _depth(pre_insert) - 0.01):
             coming_down = self.phase in ("line up", "insert")
             off = np.linalg.norm(book[:2] - pre_insert[:2])
             if coming_down and _depth(book) > _depth(pre_insert):
-                off = book_offset_across_slot(sim)  # a book that went in askew comes back out along the line
+                off = across  # a book that went in askew comes back out along the line
             if off > (LINE_UP_KEEP if coming_down else LINE_UP_RADIUS):
                 self.phase = "carry"  # at lifting height, above the bookshelf's walls
                 goal = np.array([pre_insert[0], pre_insert[1], max(book[2], LIFT_Z - 0.02)])
