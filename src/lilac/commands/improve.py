@@ -15,7 +15,7 @@ from lilac.training.improve import ImproveConfig
 
 @dataclass
 class ImproveArgs:
-    """Retrain a LILAC run on its training data plus recorded use, so its instruction needs fewer corrections."""
+    """Retrain a LILAC run on its training data plus recorded use, so its instruction learns what was corrected."""
 
     run: Path
     """The run that was used (its training configuration trains the new one)."""

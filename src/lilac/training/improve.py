@@ -61,11 +61,9 @@ class ImproveConfig:
     corrected_only: bool = False
     """Teach the instruction only frames made under a correction (not those its own space already made)."""
     fine_tune: bool = False
-    """Start from the parent's weights and train 10 epochs (unless --epochs) at a third of its learning rate,
-    instead of retraining from scratch."""
+    """From the parent's weights: 10 epochs (unless --epochs) at a third of its learning rate, not from scratch."""
     horizon: int = 1
-    """Teach each kept frame the mean executed motion of it and the frames after it in its stretch, this many in all
-    (1: its own motion; more: where the hand went, a correction's one axis and the stick's wobble averaged out)."""
+    """Teach each kept frame its stretch's mean executed motion over this many frames from it (1: its own motion)."""
     epochs: int | None = None
     """Epochs of the retraining; None: the parent run's setting."""
     seed: int | None = None
