@@ -230,3 +230,18 @@ def test_study_grid(bench, tiny_dataset, tiny_runs, tmp_path):
     lilac = report["spread"]["lilac"]
     assert lilac["cells"] == 2 and lilac["complete"]["min"] <= lilac["complete"]["mean"] <= lilac["complete"]["max"]
     assert set(lilac["lowest_task_complete_per_data_seed"]["0"]) == {"open-drawer"}
+
+
+def test_operator_realism(bench, tiny_dataset, tiny_runs, tmp_path):
+    from lilac.study.config import StudyConfig
+    from lilac.study.study import run_study
+
+    config = StudyConfig(
+        episodes=1, tasks=("open-drawer",), conditions=("lilac",), max_seconds=1.0, workers=1, videos=0
+    )
+    run_study(tiny_dataset, tmp_path / "study", config, runs=tiny_runs, progress=False)
+    report = bench("operator_realism", "--study", tmp_path / "study", "--workers", 1)
+    variants = report["variants"]
+    assert list(variants) == ["default", "fit_from_arrows", "choice_temperature", "compound_corrections", "realistic"]
+    assert all(v["open-drawer"]["episodes"] == 1 and 0 <= v["pooled"]["complete"] <= 1 for v in variants.values())
+

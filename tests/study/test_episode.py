@@ -83,6 +83,20 @@ def test_conditions_and_their_errors():
         conditions(StudyConfig(tasks=("make-coffee",)))
 
 
+def test_the_presets_ablation_runs_lila_under_every_preset_whose_hand_differs():
+    from lilac.study.results import comparisons
+
+    chosen = conditions(StudyConfig(conditions=("lila", "lilac"), ablations=("presets",)))
+    names = [c.name for c in chosen]
+    expected = {"lilac-realistic", "lilac-blind-to-drift", "lilac-no-way-out", "lila-no-way-out", "lila-sloppy"}
+    assert expected <= set(names)
+    assert "lila-realistic" not in names  # its changes are to the words, and LILA's operator says none
+    assert all(not c.corrections for c in chosen if c.model == "lila")
+    assert ("lila", "lila-no-way-out") in comparisons(names) and ("lilac", "lilac-realistic") in comparisons(names)
+    without_lila = [c.name for c in conditions(StudyConfig(conditions=("lilac",), ablations=("presets",)))]
+    assert not [name for name in without_lila if name.startswith("lila-")]
+
+
 def test_the_operator_pops_a_correction_it_does_not_want_without_looking_at_other_spaces(lilac, sim):
     from lilac.study.operator import OperatorConfig, SimulatedOperator
 

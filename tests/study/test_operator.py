@@ -1,12 +1,14 @@
 """The simulated operator's hand (stick, button) and its choice of correction."""
 
+import typing
+
 import numpy as np
 import pytest
 
 from lilac.phrases.heldout import paraphrases
 from lilac.phrases.training import training_utterances
-from lilac.study.corrections import candidates, choose
-from lilac.study.operator import PRESETS, OperatorConfig, SimulatedOperator, fit, preset
+from lilac.study.corrections import candidates, choose, compounds, direction
+from lilac.study.operator import PRESETS, OperatorConfig, PresetName, SimulatedOperator, fit, preset, seen_lack, silent
 
 SCALE = np.array([0.01, 0.01, 0.01, 0.02, 0.02, 0.02])
 BASES = np.eye(6)[:, :2]  # a space that moves x and y only
@@ -57,6 +59,7 @@ def test_presets_bracket_the_default():
         assert getattr(perfect, field) <= getattr(default, field) <= getattr(sloppy, field)
     with pytest.raises(ValueError, match="unknown operator preset"):
         preset("heroic")
+    assert set(typing.get_args(PresetName)) == set(PRESETS)  # the command line offers every preset
 
 
 def test_correction_choice_names_the_missing_direction_in_held_out_words(sim):
@@ -68,9 +71,9 @@ def test_correction_choice_names_the_missing_direction_in_held_out_words(sim):
     assert choose(sim, np.zeros(6), np.ones(6), SCALE) is None
     training = {text for text, _ in training_utterances()}
     held_out = {p.text for p in paraphrases("test")}
-    for candidate, direction in candidates(sim, SCALE):
+    for candidate, heading in candidates(sim, SCALE):
         assert set(candidate.phrasings) <= held_out and not set(candidate.phrasings) & training
-        assert np.linalg.norm(direction) == pytest.approx(1.0)
+        assert np.linalg.norm(heading) == pytest.approx(1.0)
 
 
 def test_a_referent_is_named_only_when_heading_for_it(sim):
@@ -96,3 +99,47 @@ def test_a_hand_turning_in_place_is_making_progress():
     for _ in range(watch.path.maxlen):
         watch.see((here, np.eye(3)), "turn upright", 0.1)
     assert watch.stalled
+
+
+def test_the_page_shows_the_translation_a_space_lacks_not_the_turn():
+    turning = np.zeros((6, 2))
+    turning[0, 0] = turning[1, 1] = turning[4, 0] = 1.0  # the first axis moves x and tilts as it goes
+    turning /= np.linalg.norm(turning, axis=0)
+    want = np.array([1.0, 0, 0, 0, 0, 0])
+    seen, missing = seen_lack(want, turning, SCALE)
+    assert fit(want, turning) < 0.75 and seen == pytest.approx(1.0) and np.allclose(missing, 0)
+    seen, missing = seen_lack(np.array([0.2, 0, 0, 0, 1.0, 0]), BASES, SCALE)  # mostly a turn: not judged
+    assert seen == 1.0 and not missing.any()
+    seen, missing = seen_lack(np.array([0.5, 0, 1.0, 0, 0, 0]), BASES, SCALE)
+    assert seen == pytest.approx(0.5 / np.sqrt(1.25)) and np.allclose(missing, [0, 0, 1.0, 0, 0, 0])
+
+
+def test_a_noisy_choice_says_a_helpful_correction_not_always_the_best(sim):
+    sim.reset(5)
+    residual = np.array([0.8, -1.0, 0, 0, 0, 0])  # more right than forward
+    lowering = np.array([0, 0, -1.0, 0, 0, 0])  # heading for no referent: directions only
+    best = choose(sim, residual, lowering, SCALE)
+    rng = np.random.default_rng(0)
+    said = [choose(sim, residual, lowering, SCALE, temperature=0.2, rng=rng).meaning for _ in range(200)]
+    assert best.meaning == "right" and said.count("right") > 100 and "forward" in said
+    assert set(said) <= {"right", "forward"}  # never one that does not explain the residual at all
+
+
+def test_compound_corrections_lie_outside_the_training_vocabulary(sim):
+    sim.reset(5)
+    training = {text for text, _ in training_utterances()}
+    assert compounds() and all(not set(c.phrasings) & training for c in compounds())
+    down_left = np.array([0, 1.0, -1.0, 0, 0, 0])  # +y is the robot's left
+    chosen = choose(sim, down_left, down_left, SCALE, compound=True)
+    assert chosen.kind == "compound" and set(chosen.parts) == {"down", "left"}
+    np.testing.assert_allclose(direction(sim, chosen, SCALE), down_left / np.sqrt(2))
+    assert choose(sim, down_left, down_left, SCALE).kind == "directional"
+
+
+def test_each_rule_of_the_way_out_has_a_preset_without_it_alone():
+    default = preset("default")
+    assert (preset("blind-to-drift").notice_drift, preset("blind-to-drift").escape) == (False, True)
+    assert (preset("no-way-out").notice_drift, preset("no-way-out").escape) == (True, False)
+    realistic = preset("realistic")
+    assert realistic.fit_from_arrows and realistic.choice_temperature > 0 and realistic.compound_corrections
+    assert silent(realistic) == silent(default) != silent(preset("no-way-out"))  # the same hand, other words

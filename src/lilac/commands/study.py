@@ -12,6 +12,7 @@ from typing import Annotated, Literal
 import tyro
 
 from lilac.study.config import StudyConfig
+from lilac.study.operator import PresetName
 from lilac.training.improve import ImproveConfig
 
 # A flag given without a value takes this one: `--ray` alone starts a local Ray cluster.
@@ -113,7 +114,7 @@ class TraceArgs:
     """Directory holding imitation/, lila/ and lilac/ runs (a study's --runs)."""
     condition: Literal["imitation", "lila", "lilac"] = "lilac"
     """Which main condition to run."""
-    preset: Literal["perfect", "default", "sloppy", "unaided"] = "default"
+    preset: PresetName = "default"
     """Operator preset (the study's)."""
     max_seconds: float = 60.0
     """Time limit, robot time (the study's)."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from lilac.data import generate
 from lilac.study.episode import Condition
-from lilac.study.operator import PRESETS
+from lilac.study.operator import PRESETS, PresetName, silent
 from lilac.training import train
 from lilac.training.train import TrainConfig, schedule_of
 from lilac.world.tasks import TASKS
@@ -58,14 +58,16 @@ class StudyConfig:
     ablations: tuple[Ablation, ...] = ()
     """Extra LILAC variants: no-retrieval (raw embedding), no-gating (the ungated model trained with LILAC's
     schedule, with corrections),
-    demos (retrained on demos_per_task demos per task), presets (the other operator presets), spoken
+    demos (retrained on demos_per_task demos per task), presets (the other operator presets; with lila run,
+    also LILA under each preset whose hand differs), spoken
     (corrections spoken by espeak-ng and heard by the ASR, not typed; needs lilac[speech]), method
     (each of this project's changes to the data and training undone alone, and all of them: lilac-paper)."""
     demos_per_task: tuple[int, ...] = (5, 10, 20)
     """Demo counts of the demos ablation (each one a generated dataset and a LILAC run)."""
-    preset: Literal["perfect", "default", "sloppy", "unaided"] = "default"
-    """Operator preset of the study: perfect, default, sloppy, or unaided (the default without the way
-    out of a stall or drift)."""
+    preset: PresetName = "default"
+    """Operator preset of the study: perfect, default, sloppy, unaided (the default without the way
+    out of a stall or drift), blind-to-drift, no-way-out (each of those alone), or realistic (fit judged
+    from the page's arrows, a noisy choice of correction, compound corrections)."""
     max_seconds: float = 60.0
     """Time limit per episode, robot time."""
     seed: int = 0
@@ -103,11 +105,12 @@ def conditions(config: StudyConfig) -> list[Condition]:
         elif ablation == "method":
             out += [Condition(name, name, corrections=True) for name in method_variants()]
         elif ablation == "presets":
-            out += [
-                Condition(f"lilac-{name}", "lilac", corrections=True, preset=name)
-                for name in PRESETS
-                if name != config.preset
-            ]
+            others = [name for name in PRESETS if name != config.preset]
+            out += [Condition(f"lilac-{name}", "lilac", corrections=True, preset=name) for name in others]
+            if "lila" in config.conditions:  # the same person steering LILA, where its hand differs
+                hand = silent(PRESETS[config.preset])
+                differ = [name for name in others if silent(PRESETS[name]) != hand]
+                out += [Condition(f"lila-{name}", "lila", preset=name) for name in differ]
         else:
             raise ValueError(f"unknown ablation {ablation!r}; expected one of {', '.join(ABLATIONS)}")
     return out

@@ -28,7 +28,8 @@ something else it says "undo that". A budget caps what it says per episode; the 
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 
@@ -108,8 +109,32 @@ class OperatorConfig:
     stance_degrees: float = 0.0
     """Where the operator stands, as the view_yaw of lilac.language.viewpoint (0: behind the robot,
     180: across the desk); its directional words mean its own frame, and the policy reads them so."""
+    fit_from_arrows: bool = False
+    """Judge the fit from what the page draws, the stick directions' translation arrows, not from
+    the full 6-D space; a wanted motion that is mostly a turn cannot be judged there (fit 1)."""
+    choice_temperature: float = 0.0
+    """0: say the correction that best explains what the space lacks; above 0, draw one of those that
+    explain it at all, with odds exp(alignment / temperature)."""
+    compound_corrections: bool = False
+    """Also say compound corrections, two directions at once, outside the training vocabulary."""
 
 
+# The fields that matter only when the operator speaks: a silent operator is the same person without them.
+SPEAKING = (
+    "fit_threshold",
+    "patience_ticks",
+    "speak_ticks",
+    "cooldown_ticks",
+    "stuck_radius",
+    "max_corrections",
+    "stance_degrees",
+    "fit_from_arrows",
+    "choice_temperature",
+    "compound_corrections",
+)
+
+
+PresetName = Literal["perfect", "default", "sloppy", "unaided", "blind-to-drift", "no-way-out", "realistic"]
 PRESETS: dict[str, OperatorConfig] = {
     "perfect": OperatorConfig(
         lag_ticks=0, noise=0.0, deadband=0.0, overshoot_probability=0.0, gripper_delay_ticks=0, speak_ticks=0
@@ -128,8 +153,12 @@ PRESETS: dict[str, OperatorConfig] = {
         speak_ticks=15,
         max_corrections=6,
     ),
-    # The default person without the hand's way out and blind to drifts: what those rules are measured against.
+    # The default person without the hand's way out and blind to drifts: what those rules are measured against;
+    # and without each one alone.
     "unaided": OperatorConfig(escape=False, notice_drift=False),
+    "blind-to-drift": OperatorConfig(notice_drift=False),
+    "no-way-out": OperatorConfig(escape=False),
+    "realistic": OperatorConfig(fit_from_arrows=True, choice_temperature=0.1, compound_corrections=True),
 }
 
 
@@ -137,6 +166,12 @@ def preset(name: str) -> OperatorConfig:
     if name not in PRESETS:
         raise ValueError(f"unknown operator preset {name!r}; expected one of {', '.join(PRESETS)}")
     return PRESETS[name]
+
+
+def silent(config: OperatorConfig) -> OperatorConfig:
+    """``config`` as an operator that never speaks is: its speaking fields at the default's."""
+    default = OperatorConfig()
+    return replace(config, **{name: getattr(default, name) for name in SPEAKING})
 
 
 @dataclass
@@ -152,6 +187,22 @@ def fit(want: np.ndarray, bases: np.ndarray) -> float:
     """cos(a, B B^T a): 1 when the space can produce ``want`` exactly, 0 when orthogonal to it."""
     projected = bases @ (bases.T @ want)
     return float(projected @ want / max(np.linalg.norm(projected) * np.linalg.norm(want), 1e-9))
+
+
+def seen_lack(want: np.ndarray, bases: np.ndarray, scale: np.ndarray) -> tuple[float, np.ndarray]:
+    """What the page shows a person of how the space serves ``want`` (normalised units): the fit of
+    the wanted translation to the plane of the stick directions' arrows, and the translation missing.
+
+    The arrows are the bases' translation parts in metres; a wanted motion that is more turn than
+    translation shows nothing there to judge (fit 1, nothing missing).
+    """
+    missing = np.zeros(6)
+    if np.linalg.norm(want[:3]) < np.linalg.norm(want[3:]):
+        return 1.0, missing
+    move, arrows = want[:3] * scale[:3], bases[:3] * scale[:3, None]
+    reach = arrows @ np.linalg.lstsq(arrows, move, rcond=None)[0]
+    missing[:3] = (move - reach) / scale[:3]
+    return float(reach @ move / max(np.linalg.norm(reach) * np.linalg.norm(move), 1e-12)), missing
 
 
 class SimulatedOperator:
@@ -242,11 +293,16 @@ class SimulatedOperator:
         state = sim.state()
         bases = policy.bases(state)
         self.fit = fit(want, bases)
+        seen, missing = (
+            seen_lack(want, bases, policy.action_scale)
+            if c.fit_from_arrows
+            else (self.fit, want - bases @ (bases.T @ want))
+        )
         pose, phase, distance = sim.tcp_pose(), self.expert.phase, self.expert.remaining[0]
         self.watch.see(pose, phase, distance)
         moving = float(np.linalg.norm(want)) >= c.min_motion
         trouble = None if not moving else "stall" if self.watch.stalled else "drift" if self.watch.drifting else None
-        said = self._speak(sim, policy, want, bases, trouble) if self.speaks else []
+        said = self._speak(sim, policy, want, seen, missing, trouble) if self.speaks else []
         if said:
             bases = policy.bases(state)  # the words changed the space; new stick values follow it
         z, gripper = self.stick(want, bases, policy.z_scale), self.button(int(action[6]))
@@ -259,7 +315,10 @@ class SimulatedOperator:
         return Decision(z, gripper, said)
 
     # --- speaking (LILAC) ------------------------------------------------------------------
-    def _speak(self, sim: DeskSim, policy, want: np.ndarray, bases: np.ndarray, trouble: str | None) -> list[str]:
+    def _speak(
+        self, sim: DeskSim, policy, want: np.ndarray, seen: float, missing: np.ndarray, trouble: str | None
+    ) -> list[str]:
+        """``seen``: the fit as the operator judges it; ``missing``: what it sees the space lack."""
         c = self.config
         if self._pending and self.tick >= self._pending[0]:
             intent, self._pending = self._pending[1], None
@@ -272,7 +331,7 @@ class SimulatedOperator:
         if float(np.linalg.norm(want)) < c.min_motion:
             self._low_fit = self._done = 0
             return []
-        self._low_fit = self._low_fit + 1 if self.fit < c.fit_threshold else 0
+        self._low_fit = self._low_fit + 1 if seen < c.fit_threshold else 0
         stalled = trouble == "stall"
         if policy.stack:
             # What a person sees of a correction: does the hand still need what it asked for, and
@@ -288,10 +347,21 @@ class SimulatedOperator:
             return []
         if (self._low_fit >= c.patience_ticks or trouble) and self.spoken < c.max_corrections:
             # Stuck or drifting, the whole wanted motion is what the hand is not getting.
-            residual = want if trouble else want - bases @ (bases.T @ want)
+            residual = want if trouble else missing
             here = self.watch.path[-1][0]
             tried = frozenset(m for m, at in self._stuck.items() if np.linalg.norm(here - at) < c.stuck_radius)
-            candidate = choose(sim, residual, want, policy.action_scale, c.stance_degrees, self.task, tried)
+            candidate = choose(
+                sim,
+                residual,
+                want,
+                policy.action_scale,
+                c.stance_degrees,
+                self.task,
+                tried,
+                c.compound_corrections,
+                c.choice_temperature,
+                self.rng,
+            )
             self._low_fit = 0
             self.watch.clear()
             if candidate is not None:
@@ -318,7 +388,7 @@ class SimulatedOperator:
         match = self._tell(policy, words)
         said.append(words)
         heard = match.spoken_meaning or match.meaning  # in the operator's own frame
-        if match.accepted and heard == intent.meaning:
+        if match.accepted and (heard == intent.meaning or heard in intent.parts):
             self._intent = intent
             return said
         self.misunderstood += 1

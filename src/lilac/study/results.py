@@ -74,9 +74,11 @@ def paired(records: list[dict], a: str, b: str) -> tuple[list[dict], list[dict]]
 
 
 def comparisons(names: list[str]) -> list[tuple[str, str]]:
-    """(baseline, variant) pairs: each baseline against LILAC, LILAC against each of its ablations."""
+    """(baseline, variant) pairs: each baseline against LILAC, LILAC and LILA against each of their variants."""
     pairs = [(base, "lilac") for base in ("imitation", "lila") if base in names and "lilac" in names]
-    return pairs + [("lilac", other) for other in names if other.startswith("lilac-") and "lilac" in names]
+    for model in ("lilac", "lila"):
+        pairs += [(model, other) for other in names if other.startswith(f"{model}-") and model in names]
+    return pairs
 
 
 def tests(records: list[dict], names: list[str], max_seconds: float) -> list[dict]:

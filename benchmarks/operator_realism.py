@@ -1,0 +1,84 @@
+"""What each habit of the realistic operator costs LILAC: each of its settings alone, on a study's scenes.
+
+The ``realistic`` preset differs from the default operator in a few settings (judging the fit from
+the page's arrows, a noisy choice of correction, compound corrections). This runs LILAC with the
+default operator changed in one of them at a time, and in none and all of them (the study's
+``lilac`` and ``lilac-realistic``, run again as a check), on the scenes and run of an existing
+study (``lilac study --ablations presets``). Prints JSON: per variant and task the completion and
+corrections per episode, and pooled.
+
+    .venv/bin/python benchmarks/operator_realism.py --study out/study [--tasks insert-book water-plant]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import fields, replace
+from pathlib import Path
+
+from lilac.study.operator import PRESETS, OperatorConfig
+
+
+def variants() -> dict[str, OperatorConfig]:
+    """The default, each setting of the realistic preset alone, and the realistic preset."""
+    default, realistic = PRESETS["default"], PRESETS["realistic"]
+    changed = [f.name for f in fields(OperatorConfig) if getattr(realistic, f.name) != getattr(default, f.name)]
+    alone = {name: replace(default, **{name: getattr(realistic, name)}) for name in changed}
+    return {"default": default, **alone, "realistic": realistic}
+
+
+def episode(args: tuple[str, str, float, str, int]) -> dict:
+    from lilac.robot.desk import process_robot
+    from lilac.study.episode import Condition, run_episode
+    from lilac.study.workers import WorkerSpec, policy_for
+
+    run, name, max_seconds, task, seed = args
+    spec = WorkerSpec((("lilac", run),), "default", max_seconds)
+    condition = Condition(f"lilac-{name}", "lilac", corrections=True)
+    policy = policy_for(spec, condition)
+    record = run_episode(process_robot(), policy, condition, task, seed, variants()[name], max_seconds)
+    return {"variant": name, "task": task, "complete": record.subtasks["complete"], "corrections": record.corrections}
+
+
+def summary(rows: list[dict]) -> dict:
+    return {
+        "complete": round(sum(r["complete"] for r in rows) / len(rows), 3),
+        "corrections_per_episode": round(sum(r["corrections"] for r in rows) / len(rows), 2),
+        "episodes": len(rows),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--study", type=Path, required=True, help="a study's output directory (its results.json)")
+    parser.add_argument("--tasks", nargs="*", help="tasks to run (default: the study's)")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (1: in this one)")
+    args = parser.parse_args()
+    config = json.loads((args.study / "results.json").read_text())["config"]
+    seeds = config["scene_seeds"]
+    tasks = args.tasks or list(seeds)
+    unknown = [t for t in tasks if t not in seeds]
+    if unknown:
+        parser.error(f"task {unknown[0]!r} is not in {args.study}'s study ({', '.join(seeds)})")
+    run = config["runs"]["lilac"]
+    jobs = [(run, name, config["max_seconds"], t, s) for name in variants() for t in tasks for s in seeds[t]]
+    if args.workers == 1:
+        rows = [episode(job) for job in jobs]
+    else:
+        with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            rows = list(pool.map(episode, jobs))
+    report = {
+        name: {
+            "pooled": summary([r for r in rows if r["variant"] == name]),
+            **{t: summary([r for r in rows if r["variant"] == name and r["task"] == t]) for t in tasks},
+        }
+        for name in variants()
+    }
+    print(json.dumps({"study": str(args.study), "run": run, "variants": report}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
