@@ -245,3 +245,18 @@ def test_operator_realism(bench, tiny_dataset, tiny_runs, tmp_path):
     assert list(variants) == ["default", "fit_from_arrows", "choice_temperature", "compound_corrections", "realistic"]
     assert all(v["open-drawer"]["episodes"] == 1 and 0 <= v["pooled"]["complete"] <= 1 for v in variants.values())
 
+
+def test_improve_fit(bench, tiny_dataset, tiny_runs, encoder, tmp_path):
+    from benchmarks.improve_rules import SIDEWAYS, fit, handmade_use
+    from lilac.data.dataset import load
+    from lilac.runtime.policy import Policy
+
+    states, instruction, _ = handmade_use(load(tiny_dataset), tmp_path / "use")
+    run = tiny_runs / "lilac"
+    report = bench("improve_fit", "--runs", run, "--use", tmp_path / "use", "--fresh", tiny_dataset)
+    drawer = report[str(run)]["open-drawer"]
+    # Four use episodes, each moving under its correction from frame 5 on; sideways either way fits alike.
+    assert drawer["corrected"]["frames"] == 4 * (len(states) - 5)
+    expected = fit(Policy.load(run, encoder=encoder), states[5:], instruction, SIDEWAYS)
+    assert drawer["corrected"]["fit"] == pytest.approx(expected, abs=1e-3)
+    assert drawer["expert"]["frames"] > 0 and 0 <= drawer["expert"]["fit"] <= 1.0001
