@@ -9,7 +9,7 @@ of the motion a) of the instruction's own space (empty stack), on:
 - ``expert``: expert demonstrations of a dataset none of the runs trained on (``lilac data
   generate --seed S``), their motion; the instruction is the demonstration's first phrasing.
 
-Frames where the hand did not move are left out (``lilac.training.improve.kept_frames``' rule).
+Frames where the hand did not move are left out (``lilac.training.improve.moves``).
 
     .venv/bin/python benchmarks/improve_fit.py --runs R0 R1 R2 --use USE... --fresh FRESH_DATA
 """
@@ -27,13 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from lilac.data.dataset import load  # noqa: E402
 from lilac.data.use import read_use  # noqa: E402
-from lilac.training.improve import MIN_ROTATION, MIN_TRANSLATION  # noqa: E402
-
-
-def moving(actions: np.ndarray) -> np.ndarray:
-    return (np.linalg.norm(actions[:, :3], axis=1) >= MIN_TRANSLATION) | (
-        np.linalg.norm(actions[:, 3:6], axis=1) >= MIN_ROTATION
-    )
+from lilac.training.improve import moves  # noqa: E402
 
 
 def space_fit(policy, states: np.ndarray, actions: np.ndarray, words: str) -> list[float]:
@@ -59,11 +53,11 @@ def frames(roots: list[Path], kind: str) -> dict[str, list[tuple[np.ndarray, np.
                 use = read_use(row, row["length"])
                 if use is None:
                     continue
-                chosen, words, task = (use.depth > 0) & moving(actions), use.instruction, origin.get("task")
+                chosen, words, task = (use.depth > 0) & moves(actions), use.instruction, origin.get("task")
             else:
                 if row["source"] != "demo":
                     continue
-                chosen, words, task = moving(actions), row["instructions"][0], origin.get("task")
+                chosen, words, task = moves(actions), row["instructions"][0], origin.get("task")
             if chosen.any():
                 out.setdefault(str(task or row["task"]), []).append((states[chosen], actions[chosen], words))
     return out

@@ -1,6 +1,7 @@
 """The simulated operator's hand (stick, button) and its choice of correction."""
 
 import typing
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -143,3 +144,4 @@ def test_each_rule_of_the_way_out_has_a_preset_without_it_alone():
     realistic = preset("realistic")
     assert realistic.fit_from_arrows and realistic.choice_temperature > 0 and realistic.compound_corrections
     assert silent(realistic) == silent(default) != silent(preset("no-way-out"))  # the same hand, other words
+    assert silent(replace(default, stuck_radius=0.1)) != silent(default)  # the way out backs off by it

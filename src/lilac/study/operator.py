@@ -119,13 +119,13 @@ class OperatorConfig:
     """Also say compound corrections, two directions at once, outside the training vocabulary."""
 
 
-# The fields that matter only when the operator speaks: a silent operator is the same person without them.
+# The fields that matter only when the operator speaks: a silent operator is the same person without them
+# (``stuck_radius`` is not one: the hand's way out backs off by it too).
 SPEAKING = (
     "fit_threshold",
     "patience_ticks",
     "speak_ticks",
     "cooldown_ticks",
-    "stuck_radius",
     "max_corrections",
     "stance_degrees",
     "fit_from_arrows",
@@ -358,9 +358,9 @@ class SimulatedOperator:
                 c.stance_degrees,
                 self.task,
                 tried,
-                c.compound_corrections,
-                c.choice_temperature,
-                self.rng,
+                compound=c.compound_corrections,
+                temperature=c.choice_temperature,
+                rng=self.rng,
             )
             self._low_fit = 0
             self.watch.clear()

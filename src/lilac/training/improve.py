@@ -87,6 +87,13 @@ def _task_phrasings(data: Dataset) -> tuple[dict[str, str], dict[str, list[str]]
     return task_of, {t: list(p) for t, p in phrasings.items()}, int(np.median(pairs)) if pairs else 1
 
 
+def moves(actions: np.ndarray) -> np.ndarray:
+    """Per frame, whether the hand moved (translated or turned) enough to show a direction."""
+    return (np.linalg.norm(actions[:, :3], axis=1) >= MIN_TRANSLATION) | (
+        np.linalg.norm(actions[:, 3:6], axis=1) >= MIN_ROTATION
+    )
+
+
 def kept_frames(use, actions: np.ndarray, config: ImproveConfig) -> tuple[np.ndarray, dict[str, int]]:
     """Which frames of one use episode teach the instruction, and how many each rule dropped."""
     n = len(actions)
@@ -100,10 +107,7 @@ def kept_frames(use, actions: np.ndarray, config: ImproveConfig) -> tuple[np.nda
     if config.wrong == "drop":
         counts["wrong_correction"] = int((keep & wrong).sum())
         keep &= ~wrong
-    moving = (np.linalg.norm(actions[:, :3], axis=1) >= MIN_TRANSLATION) | (
-        np.linalg.norm(actions[:, 3:6], axis=1) >= MIN_ROTATION
-    )
-    moving |= np.abs(actions[:, 6]) > 0.5
+    moving = moves(actions) | (np.abs(actions[:, 6]) > 0.5)
     counts["still"] = int((keep & ~moving).sum())
     keep &= moving
     if config.corrected_only:
