@@ -102,17 +102,31 @@ def test_a_hand_turning_in_place_is_making_progress():
     assert watch.stalled
 
 
-def test_the_page_shows_the_translation_a_space_lacks_not_the_turn():
+def stick(bases: np.ndarray) -> np.ndarray:
+    """A full push's motion per tick on each direction of ``bases``, as ``stick_motion`` gives it."""
+    return bases * SCALE[:, None]
+
+
+def test_the_page_shows_the_move_and_the_turn_a_space_lacks_each_by_its_own_arrows():
     turning = np.zeros((6, 2))
     turning[0, 0] = turning[1, 1] = turning[4, 0] = 1.0  # the first axis moves x and tilts as it goes
     turning /= np.linalg.norm(turning, axis=0)
     want = np.array([1.0, 0, 0, 0, 0, 0])
-    seen, missing = seen_lack(want, turning, SCALE)
+    seen, missing = seen_lack(want, stick(turning), SCALE, 10.0)
     assert fit(want, turning) < 0.75 and seen == pytest.approx(1.0) and np.allclose(missing, 0)
-    seen, missing = seen_lack(np.array([0.2, 0, 0, 0, 1.0, 0]), BASES, SCALE)  # mostly a turn: not judged
-    assert seen == 1.0 and not missing.any()
-    seen, missing = seen_lack(np.array([0.5, 0, 1.0, 0, 0, 0]), BASES, SCALE)
+    seen, missing = seen_lack(np.array([0.5, 0, 1.0, 0, 0, 0]), stick(BASES), SCALE, 10.0)
     assert seen == pytest.approx(0.5 / np.sqrt(1.25)) and np.allclose(missing, [0, 0, 1.0, 0, 0, 0])
+    # Mostly a turn: judged by the curved arrows. This space draws none, so none of the turn is there.
+    tilt = np.array([0.2, 0, 0, 0, 1.0, 0])
+    seen, missing = seen_lack(tilt, stick(BASES), SCALE, 10.0)
+    assert seen == 0.0 and np.allclose(missing, [0, 0, 0, 0, 1.0, 0])
+    seen, missing = seen_lack(tilt, stick(turning), SCALE, 10.0)
+    assert seen == pytest.approx(1.0) and np.allclose(missing, 0)
+    # A turn too small for the page to draw an arc (under 0.03 rad in 5 s of a full push) is not seen.
+    faint = turning.copy()
+    faint[4, 0] = 0.02 / (5 * 10 * SCALE[4])
+    seen, _ = seen_lack(tilt, stick(faint), SCALE, 10.0)
+    assert seen == 0.0
 
 
 def test_a_noisy_choice_says_a_helpful_correction_not_always_the_best(sim):

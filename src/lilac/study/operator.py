@@ -110,8 +110,8 @@ class OperatorConfig:
     """Where the operator stands, as the view_yaw of lilac.language.viewpoint (0: behind the robot,
     180: across the desk); its directional words mean its own frame, and the policy reads them so."""
     fit_from_arrows: bool = False
-    """Judge the fit from what the page draws, the stick directions' translation arrows, not from
-    the full 6-D space; a wanted motion that is mostly a turn cannot be judged there (fit 1)."""
+    """Judge the fit from what the page draws, the stick directions' straight arrows for a wanted move
+    and their curved arrows for a wanted turn, each alone, not from the full 6-D space (``seen_lack``)."""
     choice_temperature: float = 0.0
     """0: say the correction that best explains what the space lacks; above 0, draw one of those that
     explain it at all, with odds exp(alignment / temperature)."""
@@ -189,20 +189,29 @@ def fit(want: np.ndarray, bases: np.ndarray) -> float:
     return float(projected @ want / max(np.linalg.norm(projected) * np.linalg.norm(want), 1e-9))
 
 
-def seen_lack(want: np.ndarray, bases: np.ndarray, scale: np.ndarray) -> tuple[float, np.ndarray]:
-    """What the page shows a person of how the space serves ``want`` (normalised units): the fit of
-    the wanted translation to the plane of the stick directions' arrows, and the translation missing.
+# What the page draws (static/js/view/arrows.js): a straight arrow no shorter than 2 mm, a curved one
+# of at least 0.03 rad, for at most 5 s of a full push.
+SHORTEST_ARROW, SMALLEST_ARC, LONGEST_SHOWN = 0.002, 0.03, 5.0
 
-    The arrows are the bases' translation parts in metres; a wanted motion that is more turn than
-    translation shows nothing there to judge (fit 1, nothing missing).
+
+def seen_lack(want: np.ndarray, stick: np.ndarray, scale: np.ndarray, hz: float) -> tuple[float, np.ndarray]:
+    """What the page shows a person of how the space serves ``want`` (normalised units): the fit of
+    the part it mostly wants (a move or a turn) to what the stick directions' arrows draw of that
+    part, and what of that part is missing (normalised units).
+
+    ``stick``: 6 x d, a full push's motion per tick on each stick direction (``stick_motion``), at
+    ``hz`` ticks a second. Each direction is drawn at the hand as a straight arrow (its
+    translation) and a curved one about its rotation axis, each only if big enough to draw; a
+    person compares the move it wants with the straight arrows and the turn with the curved ones.
     """
     missing = np.zeros(6)
-    if np.linalg.norm(want[:3]) < np.linalg.norm(want[3:]):
-        return 1.0, missing
-    move, arrows = want[:3] * scale[:3], bases[:3] * scale[:3, None]
-    reach = arrows @ np.linalg.lstsq(arrows, move, rcond=None)[0]
-    missing[:3] = (move - reach) / scale[:3]
-    return float(reach @ move / max(np.linalg.norm(reach) * np.linalg.norm(move), 1e-12)), missing
+    turn = np.linalg.norm(want[:3]) < np.linalg.norm(want[3:])
+    part, smallest = (slice(3, 6), SMALLEST_ARC) if turn else (slice(0, 3), SHORTEST_ARROW)
+    wanted, arrows = want[part] * scale[part], stick[part] * hz * LONGEST_SHOWN
+    arrows = arrows[:, np.linalg.norm(arrows, axis=0) >= smallest]
+    reach = arrows @ np.linalg.lstsq(arrows, wanted, rcond=None)[0] if arrows.size else np.zeros(3)
+    missing[part] = (wanted - reach) / scale[part]
+    return float(reach @ wanted / max(np.linalg.norm(reach) * np.linalg.norm(wanted), 1e-12)), missing
 
 
 class SimulatedOperator:
@@ -294,7 +303,7 @@ class SimulatedOperator:
         bases = policy.bases(state)
         self.fit = fit(want, bases)
         seen, missing = (
-            seen_lack(want, bases, policy.action_scale)
+            seen_lack(want, policy.stick_motion(state), policy.action_scale, sim.config.controller.control_hz)
             if c.fit_from_arrows
             else (self.fit, want - bases @ (bases.T @ want))
         )
