@@ -12,14 +12,15 @@ corrections per episode, and pooled.
 
 from __future__ import annotations
 
-import argparse
 import json
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
+import sys
 from dataclasses import fields, replace
 from pathlib import Path
 
 from lilac.study.operator import PRESETS, OperatorConfig
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from study_replay import run_jobs, study_arguments  # noqa: E402
 
 
 def variants() -> dict[str, OperatorConfig]:
@@ -52,24 +53,10 @@ def summary(rows: list[dict]) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--study", type=Path, required=True, help="a study's output directory (its results.json)")
-    parser.add_argument("--tasks", nargs="*", help="tasks to run (default: the study's)")
-    parser.add_argument("--workers", type=int, default=2, help="worker processes (1: in this one)")
-    args = parser.parse_args()
-    config = json.loads((args.study / "results.json").read_text())["config"]
-    seeds = config["scene_seeds"]
-    tasks = args.tasks or list(seeds)
-    unknown = [t for t in tasks if t not in seeds]
-    if unknown:
-        parser.error(f"task {unknown[0]!r} is not in {args.study}'s study ({', '.join(seeds)})")
-    run = config["runs"]["lilac"]
+    args, config, tasks = study_arguments(__doc__)
+    seeds, run = config["scene_seeds"], config["runs"]["lilac"]
     jobs = [(run, name, config["max_seconds"], t, s) for name in variants() for t in tasks for s in seeds[t]]
-    if args.workers == 1:
-        rows = [episode(job) for job in jobs]
-    else:
-        with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            rows = list(pool.map(episode, jobs))
+    rows = run_jobs(episode, jobs, args.workers)
     report = {
         name: {
             "pooled": summary([r for r in rows if r["variant"] == name]),

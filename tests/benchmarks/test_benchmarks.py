@@ -260,3 +260,23 @@ def test_improve_fit(bench, tiny_dataset, tiny_runs, encoder, tmp_path):
     expected = fit(Policy.load(run, encoder=encoder), states[5:], instruction, SIDEWAYS)
     assert drawer["corrected"]["fit"] == pytest.approx(expected, abs=1e-3)
     assert drawer["expert"]["frames"] > 0 and 0 <= drawer["expert"]["fit"] <= 1.0001
+
+
+def test_where_corrections(bench, tiny_dataset, tiny_runs, tmp_path):
+    from lilac.study.config import StudyConfig
+    from lilac.study.study import run_study
+
+    config = StudyConfig(
+        episodes=1, tasks=("open-drawer",), conditions=("lilac",), max_seconds=3.0, workers=1, videos=0
+    )
+    run_study(tiny_dataset, tmp_path / "study", config, runs=tiny_runs, progress=False)
+    report = bench("where_corrections", "--study", tmp_path / "study", "--workers", 1)
+    drawer = report["tasks"]["open-drawer"]
+    study = json.loads((tmp_path / "study" / "results.json").read_text())
+    assert drawer["complete"] == study["conditions"]["lilac"]["open-drawer"]["complete"]  # the study's episode, again
+    said = json.loads((tmp_path / "study" / "episodes.jsonl").read_text())["utterances"]  # after the instruction
+    assert sum(p["corrections"] for p in drawer["phases"].values()) == sum(w != "<pop>" for _, w in said)
+    assert sum(p["instruction_ticks"] for p in drawer["phases"].values()) > 0
+    for p in drawer["phases"].values():
+        assert p["low_fit_share"] is None or 0 <= p["low_fit_share"] <= 1
+        assert p["turn_share_when_low"] is None or 0 <= p["turn_share_when_low"] <= 1

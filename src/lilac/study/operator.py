@@ -243,6 +243,7 @@ class SimulatedOperator:
         self._frozen = 0  # ticks in a row the stick has sat at zero while the operator wanted motion
         self.longest_frozen = 0
         self.fit = 1.0  # how well the current space served the last tick's a*
+        self.want = np.zeros(6)  # the last tick's a*, normalised action units
         self.instruction: str | None = None  # the words that set the task, to say again if lost
         self.tick = 0
         self.spoken = 0
@@ -301,7 +302,7 @@ class SimulatedOperator:
         want = self._gently(action[:6]) / policy.action_scale
         state = sim.state()
         bases = policy.bases(state)
-        self.fit = fit(want, bases)
+        self.fit, self.want = fit(want, bases), want
         seen, missing = (
             seen_lack(want, policy.stick_motion(state), policy.action_scale, sim.config.controller.control_hz)
             if c.fit_from_arrows

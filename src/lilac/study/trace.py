@@ -32,6 +32,7 @@ def observe(tick: int, sim, task: str, person, decision, policy) -> dict:
         row |= {
             "phase": person.expert.phase,  # of the task, as the operator's intent (its expert) sees it
             "fit": round(float(person.fit), 3),
+            "want": rounded(person.want, 3),  # a*, normalised action units
             "z": rounded(decision.z, 3),
             "button": int(decision.gripper),
             "said": list(decision.said),

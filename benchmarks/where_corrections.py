@@ -1,0 +1,91 @@
+"""Where the instruction's space fails the simulated person: per task and phase of the task.
+
+Runs LILAC with the default operator on the scenes and run of an existing study (``lilac study``),
+tracing every tick (``lilac.study.trace``). For each task and phase of the operator's intent it
+counts the ticks under the instruction alone (no correction on the stack) in which the operator
+wanted to move, the share of them in which the space fit its wanted motion a* below the operator's
+threshold, how much of a* was a turn in those ticks (|a*_rot| / |a*|, normalised units, median),
+and the corrections said in that phase. Prints JSON.
+
+    .venv/bin/python benchmarks/where_corrections.py --study out/study [--tasks insert-book water-plant]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from lilac.study.operator import POP, PRESETS
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from study_replay import run_jobs, study_arguments  # noqa: E402
+
+
+def episode(args: tuple[str, float, str, int]) -> tuple[str, bool, list[dict]]:
+    from lilac.robot.desk import process_robot
+    from lilac.study.episode import Condition, run_episode
+    from lilac.study.workers import WorkerSpec, policy_for
+
+    run, max_seconds, task, seed = args
+    spec = WorkerSpec((("lilac", run),), "default", max_seconds)
+    condition = Condition("lilac", "lilac", corrections=True)
+    ticks: list[dict] = []
+    record = run_episode(
+        process_robot(),
+        policy_for(spec, condition),
+        condition,
+        task,
+        seed,
+        PRESETS["default"],
+        max_seconds,
+        trace=ticks.append,
+    )
+    return task, bool(record.subtasks["complete"]), [row for row in ticks if "phase" in row]
+
+
+def phases(ticks: list[dict]) -> dict[str, dict]:
+    """Per phase: the instruction's ticks with motion wanted, how many fit badly, their turn share, words."""
+    config = PRESETS["default"]
+    seen: dict[str, dict] = defaultdict(lambda: {"ticks": 0, "low_fit": 0, "turn": [], "corrections": 0})
+    for row in ticks:
+        phase = seen[row["phase"]]
+        phase["corrections"] += sum(words != POP for words in row["said"])
+        want = np.array(row["want"])
+        size = float(np.linalg.norm(want))
+        if row["space"] is not None or size < config.min_motion:
+            continue
+        phase["ticks"] += 1
+        if row["fit"] < config.fit_threshold:
+            phase["low_fit"] += 1
+            phase["turn"].append(float(np.linalg.norm(want[3:])) / size)
+    return {
+        name: {
+            "instruction_ticks": p["ticks"],
+            "low_fit_share": round(p["low_fit"] / p["ticks"], 3) if p["ticks"] else None,
+            "turn_share_when_low": round(float(np.median(p["turn"])), 3) if p["turn"] else None,
+            "corrections": p["corrections"],
+        }
+        for name, p in seen.items()
+    }
+
+
+def main() -> None:
+    args, config, tasks = study_arguments(__doc__)
+    seeds, run = config["scene_seeds"], config["runs"]["lilac"]
+    episodes = run_jobs(episode, [(run, config["max_seconds"], t, s) for t in tasks for s in seeds[t]], args.workers)
+    report = {
+        task: {
+            "complete": round(float(np.mean([done for t, done, _ in episodes if t == task])), 3),
+            "phases": phases([row for t, _, ticks in episodes if t == task for row in ticks]),
+        }
+        for task in tasks
+    }
+    print(json.dumps({"study": str(args.study), "run": run, "tasks": report}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
