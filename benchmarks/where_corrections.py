@@ -5,7 +5,9 @@ tracing every tick (``lilac.study.trace``). For each task and phase of the opera
 counts the ticks under the instruction alone (no correction on the stack) in which the operator
 wanted to move, the share of them in which the space fit its wanted motion a* below the operator's
 threshold, how much of a* was a turn in those ticks (|a*_rot| / |a*|, normalised units, median),
-and the corrections said in that phase. Prints JSON.
+how much of the commanded motion was a turn in the ticks the operator wanted mostly a move (a
+turn share of a* under 0.3: does the space turn the hand unasked?), and the corrections said in
+that phase. Prints JSON.
 
     .venv/bin/python benchmarks/where_corrections.py --study out/study [--tasks insert-book water-plant]
 """
@@ -23,6 +25,8 @@ from lilac.study.operator import POP, PRESETS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from study_replay import run_jobs, study_arguments  # noqa: E402
+
+MOSTLY_A_MOVE = 0.3  # a* with less of a turn than this share is a move
 
 
 def episode(args: tuple[str, float, str, int]) -> tuple[str, bool, list[dict]]:
@@ -50,7 +54,7 @@ def episode(args: tuple[str, float, str, int]) -> tuple[str, bool, list[dict]]:
 def phases(ticks: list[dict]) -> dict[str, dict]:
     """Per phase: the instruction's ticks with motion wanted, how many fit badly, their turn share, words."""
     config = PRESETS["default"]
-    seen: dict[str, dict] = defaultdict(lambda: {"ticks": 0, "low_fit": 0, "turn": [], "corrections": 0})
+    seen: dict[str, dict] = defaultdict(lambda: {"ticks": 0, "low_fit": 0, "turn": [], "unasked": [], "corrections": 0})
     for row in ticks:
         phase = seen[row["phase"]]
         phase["corrections"] += sum(words != POP for words in row["said"])
@@ -59,14 +63,21 @@ def phases(ticks: list[dict]) -> dict[str, dict]:
         if row["space"] is not None or size < config.min_motion:
             continue
         phase["ticks"] += 1
+        turn = float(np.linalg.norm(want[3:])) / size
         if row["fit"] < config.fit_threshold:
             phase["low_fit"] += 1
-            phase["turn"].append(float(np.linalg.norm(want[3:])) / size)
+            phase["turn"].append(turn)
+        commanded = np.array(row["action"])
+        if turn < MOSTLY_A_MOVE and np.linalg.norm(commanded) > 1e-6:
+            phase["unasked"].append(float(np.linalg.norm(commanded[3:]) / np.linalg.norm(commanded)))
     return {
         name: {
             "instruction_ticks": p["ticks"],
             "low_fit_share": round(p["low_fit"] / p["ticks"], 3) if p["ticks"] else None,
             "turn_share_when_low": round(float(np.median(p["turn"])), 3) if p["turn"] else None,
+            "commanded_turn_share_when_a_move_is_wanted": round(float(np.median(p["unasked"])), 3)
+            if p["unasked"]
+            else None,
             "corrections": p["corrections"],
         }
         for name, p in seen.items()

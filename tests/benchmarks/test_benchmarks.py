@@ -280,3 +280,7 @@ def test_where_corrections(bench, tiny_dataset, tiny_runs, tmp_path):
     for p in drawer["phases"].values():
         assert p["low_fit_share"] is None or 0 <= p["low_fit_share"] <= 1
         assert p["turn_share_when_low"] is None or 0 <= p["turn_share_when_low"] <= 1
+        assert (
+            p["commanded_turn_share_when_a_move_is_wanted"] is None
+            or 0 <= p["commanded_turn_share_when_a_move_is_wanted"] <= 1
+        )

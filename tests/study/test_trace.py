@@ -21,7 +21,9 @@ def test_a_trace_follows_the_episode_tick_by_tick_and_changes_nothing(tiny_runs,
     ticks, episode = _trace(tiny_runs, tmp_path)
     assert [row["tick"] for row in ticks] == list(range(episode["steps"])) and episode["steps"] == 30
     assert all(len(row["z"]) == 2 and -1.0 <= row["fit"] <= 1.0 and row["phase"] for row in ticks)
-    assert all(len(row["want"]) == 6 for row in ticks) and any(any(row["want"]) for row in ticks)
+    assert all(len(row["want"]) == 6 and len(row["action"]) == 6 for row in ticks) and any(
+        any(row["want"]) for row in ticks
+    )
     assert all(len(row["tcp"]) == 3 and len(row["drawer"]) == 3 for row in ticks)
     said = [[row["tick"], words] for row in ticks for words in row["said"]]
     assert said == [list(u) for u in episode["utterances"]]  # the words, on the ticks the record has them

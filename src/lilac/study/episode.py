@@ -122,7 +122,7 @@ def run_episode(
             if use:
                 use.frame(state, robot.tcp_pose(), robot.gripper_closed, policy, decision.said, decision.z)
         record.correction_ticks += bool(policy.stack)
-        row = trace and observe(tick, sim, task, person, decision, policy)
+        row = trace and observe(tick, sim, task, person, decision, policy, action)
         try:
             info = robot.step(action)
         except ValueError:

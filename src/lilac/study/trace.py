@@ -17,8 +17,9 @@ def rounded(values, digits: int = 4) -> list[float]:
     return [round(float(v), digits) for v in np.asarray(values).reshape(-1)]
 
 
-def observe(tick: int, sim, task: str, person, decision, policy) -> dict:
-    """The tick as the operator met it, before the robot moved; ``decision`` is None without an operator."""
+def observe(tick: int, sim, task: str, person, decision, policy, action) -> dict:
+    """The tick as the operator met it, before the robot moved, and the ``action`` the policy then
+    commanded; ``decision`` is None without an operator."""
     body = get_task(task).object_body
     tcp, _ = sim.tcp_pose()
     row = {
@@ -33,6 +34,7 @@ def observe(tick: int, sim, task: str, person, decision, policy) -> dict:
             "phase": person.expert.phase,  # of the task, as the operator's intent (its expert) sees it
             "fit": round(float(person.fit), 3),
             "want": rounded(person.want, 3),  # a*, normalised action units
+            "action": rounded(np.asarray(action[:6]) / policy.action_scale, 3),  # commanded, in the same units
             "z": rounded(decision.z, 3),
             "button": int(decision.gripper),
             "said": list(decision.said),
