@@ -158,15 +158,16 @@ def test_a_labs_first_hour(tmp_path):
             assert wait_until(lambda: served_session.robot.ready, 30)
             for words in (FIRST, SECOND):  # both, in the site's words
                 assert served_session.say(words)["accepted"], words
-            # "lift the tin up" was shown as a rise: push its axis that rises most, the way it rises
-            # (the registered table is 2 cm under the home pose, so the box's floor stops a descent).
+            # "lift the tin up" was shown as a rise: as a person reading the arrows, push the axis that
+            # rises most now, the way it rises now (a key's sign may turn as the hand moves; the
+            # registered table is 2 cm under the home pose, so the box's floor stops a descent).
             served_session.say(SECOND)
-            axes = np.array(served_session.axes())
-            axis = int(np.argmax(np.abs(axes[:, 2])))
-            push = [0.0, 0.0]
-            push[axis] = float(np.sign(axes[axis, 2]))
             start, asked = served_session.robot.tcp_pose()[0], np.zeros(3)
             for _ in range(30):
+                axes = np.array(served_session.axes())
+                axis = int(np.argmax(np.abs(axes[:, 2])))
+                push = [0.0, 0.0]
+                push[axis] = float(np.sign(axes[axis, 2]))
                 asked += served_session.policy.act(served_session.robot.state(), push)[:3]
                 served_session.set_input(push)
                 served_session.tick()
