@@ -20,7 +20,7 @@ from pathlib import Path
 from lilac.study.operator import PRESETS, OperatorConfig
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from study_replay import run_jobs, study_arguments  # noqa: E402
+from study_replay import lilac_episode, run_jobs, study_arguments  # noqa: E402
 
 
 def variants() -> dict[str, OperatorConfig]:
@@ -32,15 +32,8 @@ def variants() -> dict[str, OperatorConfig]:
 
 
 def episode(args: tuple[str, str, float, str, int]) -> dict:
-    from lilac.robot.desk import process_robot
-    from lilac.study.episode import Condition, run_episode
-    from lilac.study.workers import WorkerSpec, policy_for
-
     run, name, max_seconds, task, seed = args
-    spec = WorkerSpec((("lilac", run),), "default", max_seconds)
-    condition = Condition(f"lilac-{name}", "lilac", corrections=True)
-    policy = policy_for(spec, condition)
-    record = run_episode(process_robot(), policy, condition, task, seed, variants()[name], max_seconds)
+    record = lilac_episode(run, max_seconds, task, seed, variants()[name], name=f"lilac-{name}")
     return {"variant": name, "task": task, "complete": record.subtasks["complete"], "corrections": record.corrections}
 
 

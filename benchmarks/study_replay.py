@@ -1,4 +1,5 @@
-"""What the benchmarks that replay a study's episodes share: its scenes and run, and a worker pool."""
+"""What the benchmarks that replay a study's episodes share: its scenes and run, one LILAC episode, and
+a worker pool."""
 
 from __future__ import annotations
 
@@ -32,3 +33,16 @@ def run_jobs(episode: Callable, jobs: list, workers: int) -> list:
         return [episode(job) for job in jobs]
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         return list(pool.map(episode, jobs))
+
+
+def lilac_episode(run: str, max_seconds: float, task: str, seed: int, operator, name: str = "lilac", trace=None):
+    """One study episode of the LILAC run ``run`` steered by ``operator`` (an ``OperatorConfig``), as
+    the study's workers run it; ``name``: the condition's; ``trace`` gets each tick's trace row."""
+    from lilac.robot.desk import process_robot
+    from lilac.study.episode import Condition, run_episode
+    from lilac.study.workers import WorkerSpec, policy_for
+
+    spec = WorkerSpec((("lilac", run),), "default", max_seconds)
+    condition = Condition(name, "lilac", corrections=True)
+    policy = policy_for(spec, condition)
+    return run_episode(process_robot(), policy, condition, task, seed, operator, max_seconds, trace=trace)

@@ -24,30 +24,15 @@ import numpy as np
 from lilac.study.operator import POP, PRESETS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from study_replay import run_jobs, study_arguments  # noqa: E402
+from study_replay import lilac_episode, run_jobs, study_arguments  # noqa: E402
 
 MOSTLY_A_MOVE = 0.3  # a* with less of a turn than this share is a move
 
 
 def episode(args: tuple[str, float, str, int]) -> tuple[str, bool, list[dict]]:
-    from lilac.robot.desk import process_robot
-    from lilac.study.episode import Condition, run_episode
-    from lilac.study.workers import WorkerSpec, policy_for
-
     run, max_seconds, task, seed = args
-    spec = WorkerSpec((("lilac", run),), "default", max_seconds)
-    condition = Condition("lilac", "lilac", corrections=True)
     ticks: list[dict] = []
-    record = run_episode(
-        process_robot(),
-        policy_for(spec, condition),
-        condition,
-        task,
-        seed,
-        PRESETS["default"],
-        max_seconds,
-        trace=ticks.append,
-    )
+    record = lilac_episode(run, max_seconds, task, seed, PRESETS["default"], trace=ticks.append)
     return task, bool(record.subtasks["complete"]), [row for row in ticks if "phase" in row]
 
 
