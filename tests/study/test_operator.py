@@ -159,3 +159,34 @@ def test_each_rule_of_the_way_out_has_a_preset_without_it_alone():
     assert realistic.fit_from_arrows and realistic.choice_temperature > 0 and realistic.compound_corrections
     assert silent(realistic) == silent(default) != silent(preset("no-way-out"))  # the same hand, other words
     assert silent(replace(default, stuck_radius=0.1)) != silent(default)  # the way out backs off by it
+
+
+@pytest.mark.parametrize("pop_when_done", [True, False])
+def test_a_finished_correction_is_popped_at_once_unless_it_serves_a_stuck_one_after_the_cooldown(
+    sim, tiny_run, encoder, pop_when_done
+):
+    from lilac.runtime.policy import Policy
+    from lilac.study.episode import instruct
+    from lilac.study.operator import POP
+
+    sim.reset(5)
+    policy = Policy.load(tiny_run, encoder=encoder)
+    config = replace(PRESETS["default"], pop_when_done=pop_when_done)
+    right_wanted = np.array([0, -1.0, 0, 0, 0, 0])
+    lift_wanted = np.array([0, 0, 1.0, 0, 0, 0])  # the hand got there; now it wants what "right" never asked for
+
+    def pops_after(want: np.ndarray, seen: float, trouble: str | None = None) -> int | None:
+        """Ticks from saying "right" to popping it, the hand wanting ``want`` with a fit ``seen`` throughout."""
+        person = SimulatedOperator("clean-trash", seed=1, config=config, speaks=True)
+        instruct(policy, "clean-trash", 1)
+        assert person._say(policy, choose(sim, right_wanted, right_wanted, SCALE)) == [policy.current.text]
+        for tick in range(1, 3 * config.cooldown_ticks):
+            person.watch.see(sim.tcp_pose(), "approach", 0.1)  # the hand stays where it is
+            if person._speak(sim, policy, want, seen, np.zeros(6), trouble) == [POP]:
+                return tick
+        return None
+
+    after_cooldown = config.cooldown_ticks + config.patience_ticks
+    assert pops_after(lift_wanted, seen=0.2) == (config.patience_ticks if pop_when_done else after_cooldown)
+    assert pops_after(lift_wanted, seen=0.9) == (None if pop_when_done else after_cooldown)
+    assert pops_after(right_wanted, seen=0.2, trouble="stall") == config.cooldown_ticks + 1  # the space gets its try

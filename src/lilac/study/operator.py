@@ -18,9 +18,10 @@ When it may speak (LILAC), it also watches how well the space in force serves it
 cos(a*, B B^T a*). When the fit stays low, or the hand stalls or drifts, it picks the
 correction that best explains what the space is missing (``corrections.choose``) and says a
 test-split paraphrase of it (in its own frame, ``stance_degrees``). It pops (the button) when the
-correction has done its job, that is when it no longer wants the motion it asked for, or when the
-hand is stuck with it, and then it does not say that correction again while the hand is still
-where it got stuck; it never looks at a space that is not in force. If the correction was
+correction has done its job, that is when it no longer wants the motion it asked for and the space
+no longer serves what it wants instead, or when the hand is stuck with it, and then it does not
+say that correction again while the hand is still where it got stuck; it never looks at a space
+that is not in force. If the correction was
 understood as the opposite direction it says "no, the other way"; if it was understood as
 something else it says "undo that". A budget caps what it says per episode; the pop button is free.
 """
@@ -101,6 +102,11 @@ class OperatorConfig:
     """Ticks from deciding to correct to the words arriving (typing or saying them); the robot runs on."""
     cooldown_ticks: int = 15
     """After a correction or pop, ticks before the next decision, so the new space gets a try."""
+    pop_when_done: bool = True
+    """Pop a correction once its job is done (over ``patience_ticks`` the hand has not needed what it
+    asked for, and the space in force has not served what it wants instead), within the cooldown
+    too, as a person who sees the hand there lets go of the words. False: pop a finished correction
+    only after the cooldown, served or not. A stuck one is popped after the cooldown either way."""
     stuck_radius: float = 0.03
     """A correction that got the hand stuck is not said again until the hand is this far (metres)
     from where it stuck: a person tries other words rather than repeat what just did not work."""
@@ -131,10 +137,13 @@ SPEAKING = (
     "fit_from_arrows",
     "choice_temperature",
     "compound_corrections",
+    "pop_when_done",
 )
 
 
-PresetName = Literal["perfect", "default", "sloppy", "unaided", "blind-to-drift", "no-way-out", "realistic"]
+PresetName = Literal[
+    "perfect", "default", "sloppy", "unaided", "blind-to-drift", "no-way-out", "realistic", "pop-after-cooldown"
+]
 PRESETS: dict[str, OperatorConfig] = {
     "perfect": OperatorConfig(
         lag_ticks=0, noise=0.0, deadband=0.0, overshoot_probability=0.0, gripper_delay_ticks=0, speak_ticks=0
@@ -159,6 +168,8 @@ PRESETS: dict[str, OperatorConfig] = {
     "blind-to-drift": OperatorConfig(notice_drift=False),
     "no-way-out": OperatorConfig(escape=False),
     "realistic": OperatorConfig(fit_from_arrows=True, choice_temperature=0.1, compound_corrections=True),
+    # A person who keeps a finished correction until the cooldown is over: what popping when done is measured against.
+    "pop-after-cooldown": OperatorConfig(pop_when_done=False),
 }
 
 
@@ -335,9 +346,11 @@ class SimulatedOperator:
             return self._say(policy, intent)
         if self._pending:
             return []
-        if self._cooldown > 0:
+        cooling = self._cooldown > 0
+        if cooling:
             self._cooldown -= 1
-            return []
+            if not (policy.stack and c.pop_when_done):
+                return []
         if float(np.linalg.norm(want)) < c.min_motion:
             self._low_fit = self._done = 0
             return []
@@ -348,7 +361,9 @@ class SimulatedOperator:
             # is the hand getting anywhere with it? Not how the instruction's space would do.
             along = direction(sim, self._intent, policy.action_scale, c.stance_degrees) if self._intent else None
             wanted = along is not None and float(along @ want) >= c.min_motion
-            self._done = 0 if wanted else self._done + 1
+            served = c.pop_when_done and seen >= c.fit_threshold  # the arrows still go where it wants
+            self._done = 0 if wanted or served else self._done + 1
+            stalled = stalled and not cooling  # the space has had no fair try yet
             if self._done >= c.patience_ticks or stalled:
                 if stalled and self._intent is not None:
                     self._stuck[self._intent.meaning] = self.watch.path[-1][0]
