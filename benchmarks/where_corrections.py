@@ -7,7 +7,8 @@ wanted to move, the share of them in which the space fit its wanted motion a* be
 threshold, how much of a* was a turn in those ticks (|a*_rot| / |a*|, normalised units, median),
 how much of the commanded motion was a turn in the ticks the operator wanted mostly a move (a
 turn share of a* under 0.3: does the space turn the hand unasked?), and the corrections said in
-that phase. Prints JSON.
+that phase. Per task it also counts the ticks under a correction and, in those where a move is
+wanted, the commanded turn share: does a correction's space turn the hand unasked? Prints JSON.
 
     .venv/bin/python benchmarks/where_corrections.py --study out/study [--tasks insert-book water-plant]
 """
@@ -69,6 +70,21 @@ def phases(ticks: list[dict]) -> dict[str, dict]:
     }
 
 
+def under_corrections(ticks: list[dict]) -> dict:
+    """The ticks under a correction with motion wanted, and the commanded turn share where a move is wanted."""
+    config = PRESETS["default"]
+    count, unasked = 0, []
+    for row in ticks:
+        want, commanded = np.array(row["want"]), np.array(row["action"])
+        if row["space"] is None or np.linalg.norm(want) < config.min_motion:
+            continue
+        count += 1
+        if np.linalg.norm(want[3:]) / np.linalg.norm(want) < MOSTLY_A_MOVE and np.linalg.norm(commanded) > 1e-6:
+            unasked.append(float(np.linalg.norm(commanded[3:]) / np.linalg.norm(commanded)))
+    share = round(float(np.median(unasked)), 3) if unasked else None
+    return {"ticks": count, "commanded_turn_share_when_a_move_is_wanted": share}
+
+
 def main() -> None:
     args, config, tasks = study_arguments(__doc__)
     seeds, run = config["scene_seeds"], config["runs"]["lilac"]
@@ -77,6 +93,7 @@ def main() -> None:
         task: {
             "complete": round(float(np.mean([done for t, done, _ in episodes if t == task])), 3),
             "phases": phases([row for t, _, ticks in episodes if t == task for row in ticks]),
+            "under_corrections": under_corrections([row for t, _, ticks in episodes if t == task for row in ticks]),
         }
         for task in tasks
     }
