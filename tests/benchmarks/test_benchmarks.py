@@ -284,10 +284,8 @@ def test_where_corrections(bench, tiny_dataset, tiny_runs, tmp_path):
             p["commanded_turn_share_when_a_move_is_wanted"] is None
             or 0 <= p["commanded_turn_share_when_a_move_is_wanted"] <= 1
         )
-    corrected, steps = (
-        drawer["under_corrections"],
-        json.loads((tmp_path / "study" / "episodes.jsonl").read_text())["steps"],
-    )
+    corrected = drawer["under_corrections"]
+    steps = json.loads((tmp_path / "study" / "episodes.jsonl").read_text())["steps"]
     assert 0 <= corrected["ticks"] + sum(p["instruction_ticks"] for p in drawer["phases"].values()) <= steps
     share = corrected["commanded_turn_share_when_a_move_is_wanted"]
     assert share is None or 0 <= share <= 1

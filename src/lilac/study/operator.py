@@ -21,9 +21,9 @@ test-split paraphrase of it (in its own frame, ``stance_degrees``). It pops (the
 correction has done its job, that is when it no longer wants the motion it asked for and the space
 no longer serves what it wants instead, or when the hand is stuck with it, and then it does not
 say that correction again while the hand is still where it got stuck; it never looks at a space
-that is not in force. If the correction was
-understood as the opposite direction it says "no, the other way"; if it was understood as
-something else it says "undo that". A budget caps what it says per episode; the pop button is free.
+that is not in force. If the correction was understood as the opposite direction it says "no, the
+other way"; if it was understood as something else it says "undo that". A budget caps what it says
+per episode; the pop button is free.
 """
 
 from __future__ import annotations
