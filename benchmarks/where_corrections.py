@@ -37,6 +37,17 @@ def episode(args: tuple[str, float, str, int]) -> tuple[str, bool, list[dict]]:
     return task, bool(record.subtasks["complete"]), [row for row in ticks if "phase" in row]
 
 
+def unasked_turn(want: np.ndarray, commanded: np.ndarray) -> float | None:
+    """The commanded motion's turn share where a* is mostly a move (None where it is not, or nothing moves)."""
+    if np.linalg.norm(want[3:]) / np.linalg.norm(want) >= MOSTLY_A_MOVE or np.linalg.norm(commanded) <= 1e-6:
+        return None
+    return float(np.linalg.norm(commanded[3:]) / np.linalg.norm(commanded))
+
+
+def median(values: list[float]) -> float | None:
+    return round(float(np.median(values)), 3) if values else None
+
+
 def phases(ticks: list[dict]) -> dict[str, dict]:
     """Per phase: the instruction's ticks with motion wanted, how many fit badly, their turn share, words."""
     config = PRESETS["default"]
@@ -53,17 +64,15 @@ def phases(ticks: list[dict]) -> dict[str, dict]:
         if row["fit"] < config.fit_threshold:
             phase["low_fit"] += 1
             phase["turn"].append(turn)
-        commanded = np.array(row["action"])
-        if turn < MOSTLY_A_MOVE and np.linalg.norm(commanded) > 1e-6:
-            phase["unasked"].append(float(np.linalg.norm(commanded[3:]) / np.linalg.norm(commanded)))
+        unasked = unasked_turn(want, np.array(row["action"]))
+        if unasked is not None:
+            phase["unasked"].append(unasked)
     return {
         name: {
             "instruction_ticks": p["ticks"],
             "low_fit_share": round(p["low_fit"] / p["ticks"], 3) if p["ticks"] else None,
-            "turn_share_when_low": round(float(np.median(p["turn"])), 3) if p["turn"] else None,
-            "commanded_turn_share_when_a_move_is_wanted": round(float(np.median(p["unasked"])), 3)
-            if p["unasked"]
-            else None,
+            "turn_share_when_low": median(p["turn"]),
+            "commanded_turn_share_when_a_move_is_wanted": median(p["unasked"]),
             "corrections": p["corrections"],
         }
         for name, p in seen.items()
@@ -75,28 +84,28 @@ def under_corrections(ticks: list[dict]) -> dict:
     config = PRESETS["default"]
     count, unasked = 0, []
     for row in ticks:
-        want, commanded = np.array(row["want"]), np.array(row["action"])
+        want = np.array(row["want"])
         if row["space"] is None or np.linalg.norm(want) < config.min_motion:
             continue
         count += 1
-        if np.linalg.norm(want[3:]) / np.linalg.norm(want) < MOSTLY_A_MOVE and np.linalg.norm(commanded) > 1e-6:
-            unasked.append(float(np.linalg.norm(commanded[3:]) / np.linalg.norm(commanded)))
-    share = round(float(np.median(unasked)), 3) if unasked else None
-    return {"ticks": count, "commanded_turn_share_when_a_move_is_wanted": share}
+        share = unasked_turn(want, np.array(row["action"]))
+        if share is not None:
+            unasked.append(share)
+    return {"ticks": count, "commanded_turn_share_when_a_move_is_wanted": median(unasked)}
 
 
 def main() -> None:
     args, config, tasks = study_arguments(__doc__)
     seeds, run = config["scene_seeds"], config["runs"]["lilac"]
     episodes = run_jobs(episode, [(run, config["max_seconds"], t, s) for t in tasks for s in seeds[t]], args.workers)
-    report = {
-        task: {
+    report = {}
+    for task in tasks:
+        rows = [row for t, _, ticks in episodes if t == task for row in ticks]
+        report[task] = {
             "complete": round(float(np.mean([done for t, done, _ in episodes if t == task])), 3),
-            "phases": phases([row for t, _, ticks in episodes if t == task for row in ticks]),
-            "under_corrections": under_corrections([row for t, _, ticks in episodes if t == task for row in ticks]),
+            "phases": phases(rows),
+            "under_corrections": under_corrections(rows),
         }
-        for task in tasks
-    }
     print(json.dumps({"study": str(args.study), "run": run, "tasks": report}, indent=2))
 
 
