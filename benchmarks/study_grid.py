@@ -38,7 +38,7 @@ def cells(root: Path, prefix: str) -> list[dict]:
                     "grasp": pooled["grasp"],
                     "corrections_per_episode": pooled["corrections_per_episode"],
                     "correction_time_fraction": pooled["correction_time_fraction"],
-                    "frozen_failures": pooled.get("failures", {}).get("frozen", 0),
+                    "failures": pooled.get("failures", {}),  # by kind (results.FAILURES)
                     "tasks": {task: row["complete"] for task, row in tasks.items()},
                     "h1": (study.get("h1") or {}).get("holds") if condition == "lilac" else None,
                     "study_seed": study["config"]["seed"],

@@ -218,6 +218,7 @@ def test_improve_rules(bench, tiny_dataset, tiny_runs):
 
 def test_study_grid(bench, tiny_dataset, tiny_runs, tmp_path):
     from lilac.study.config import StudyConfig
+    from lilac.study.results import FAILURES
     from lilac.study.study import run_study
 
     for training in (1, 2):  # two cells of one data seed; the tiny runs stand in for both trainings
@@ -230,6 +231,7 @@ def test_study_grid(bench, tiny_dataset, tiny_runs, tmp_path):
     lilac = report["spread"]["lilac"]
     assert lilac["cells"] == 2 and lilac["complete"]["min"] <= lilac["complete"]["mean"] <= lilac["complete"]["max"]
     assert set(lilac["lowest_task_complete_per_data_seed"]["0"]) == {"open-drawer"}
+    assert all(list(c["failures"]) == list(FAILURES) for c in report["cells"])
 
 
 def test_operator_realism(bench, tiny_dataset, tiny_runs, tmp_path):

@@ -10,7 +10,8 @@ from lilac.runtime.policy import Policy
 from lilac.study.config import StudyConfig, conditions, study_seeds
 from lilac.study.episode import Condition, instruction_phrasings, run_episode
 from lilac.study.operator import POP, REVERSE, UNDO, preset
-from lilac.world.tasks import SUBTASKS
+from lilac.study.trace import rounded
+from lilac.world.tasks import SUBTASKS, get_task
 
 
 @pytest.fixture()
@@ -23,6 +24,7 @@ def test_a_lilac_episode_is_judged_by_the_world_and_spoken_in_held_out_words(lil
     record = run_episode(robot, lilac, condition, "open-drawer", 11, preset("default"), max_seconds=6.0)
     assert set(record.subtasks) == set(SUBTASKS) and 1 <= record.steps <= 60
     assert len(record.ee_path) == record.steps + 1
+    assert record.object_end == rounded(robot.sim.position(get_task("open-drawer").object_body))
     assert record.instruction in {p.text for p in paraphrases("test", "instruction")}
     held_out = {p.text for p in paraphrases("test")}
     training = {text for text, _ in training_utterances()}

@@ -19,6 +19,7 @@ from lilac.phrases.training import INSTRUCTIONS
 from lilac.robot.desk import DeskRobot
 from lilac.study.operator import OperatorConfig, SimulatedOperator
 from lilac.study.trace import observe, rounded
+from lilac.world.tasks import get_task
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,7 @@ class EpisodeRecord:
     unsafe_actions: int = 0
     frozen_ticks: int = 0  # the longest run of ticks with the stick at zero while the operator wanted motion
     ee_path: list[list[float]] = field(default_factory=list)
+    object_end: list[float] | None = None  # where the task's object was when the episode ended
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -148,6 +150,7 @@ def run_episode(
             record.seconds_to_complete = round(record.steps / robot.control_hz, 2)
             break
     record.ee_path.append(rounded(robot.tcp_pose()[0]))
+    record.object_end = rounded(sim.position(get_task(task).object_body))
     record.corrections, record.misunderstood = person.spoken, person.misunderstood
     record.frozen_ticks = person.longest_frozen
     record.misheard = channel.misheard if channel else 0

@@ -8,7 +8,8 @@ from lilac.study import stats
 from lilac.world.tasks import SUBTASKS
 
 POOLED = "all"  # the pooled row of every table: all tasks together
-FAILURES = ("frozen", "stalled", "other")
+FAILURES = ("off the desk", "frozen", "stalled", "other")
+OFF_DESK = -0.05  # metres: the task's object ended this far below the table top (z = 0), on the floor
 STILL_TICKS = 100  # 10 s at 10 Hz: how long a failed episode must sit still to count as frozen or stalled
 STILL_RADIUS = 0.02  # metres: "still" is the hand within this of where the episode ended
 
@@ -16,13 +17,18 @@ STILL_RADIUS = 0.02  # metres: "still" is the hand within this of where the epis
 def failure(record: dict) -> str | None:
     """Why a failed episode failed, as a person watching would put it (None: it completed).
 
-    frozen: the stick sat at exactly zero for ``STILL_TICKS`` in a row while the operator wanted the
-    hand to move (the space could not take what it wanted through the deadband); stalled: the hand
-    spent its last ``STILL_TICKS`` within ``STILL_RADIUS`` of one place, the stick moving or not;
-    other: it kept moving and ran out of time, or lost the object.
+    off the desk: the task's object ended on the floor, where nothing the hand does can recover it
+    (what the hand did after is not the cause); frozen: the stick sat at exactly zero for
+    ``STILL_TICKS`` in a row while the operator wanted the hand to move (the space could not take
+    what it wanted through the deadband); stalled: the hand spent its last ``STILL_TICKS`` within
+    ``STILL_RADIUS`` of one place, the stick moving or not; other: it kept moving and ran out of
+    time, or lost the object on the desk.
     """
     if record["subtasks"]["complete"]:
         return None
+    end = record.get("object_end")
+    if end is not None and end[2] < OFF_DESK:
+        return "off the desk"
     if record.get("frozen_ticks", 0) >= STILL_TICKS:
         return "frozen"
     path = np.asarray(record["ee_path"][-STILL_TICKS:], float)
