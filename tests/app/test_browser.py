@@ -250,3 +250,52 @@ def test_the_3d_view_draws_the_desk_arrows_presets_and_inset_in_chromium(app_ser
         page.screenshot(path=str(ARTIFACTS / "view-1920.png"))
         browser.close()
     assert not errors, errors
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
+def test_a_three_axis_space_steers_its_third_axis_on_r_and_f(tiny_dataset, encoder, tmp_path):
+    """A run trained with ``--latent-dim 3``: the page says what R and F do, and holding R, after
+    typing the instruction and pressing Enter, moves the hand the way the third arrow shows."""
+    from playwright.sync_api import sync_playwright
+
+    from lilac.app.server import AppConfig, create_app
+    from lilac.runtime.policy import Policy
+    from lilac.runtime.session import Session
+    from lilac.training.train import TrainConfig, train
+    from tests.app_fixtures import serving
+
+    train(
+        tiny_dataset,
+        tmp_path / "lilac",
+        TrainConfig(model="lilac", latent_dim=3, epochs=20, val_episodes=3),
+        encoder=encoder,
+        progress=False,
+    )
+    session = Session({"lilac": Policy.load(tmp_path / "lilac", encoder=encoder)})
+    session.reset("open-drawer", 5, "lilac")
+    app = create_app(session, tmp_path / "recorded", AppConfig(width=480, height=360))
+    with serving(app) as served, sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS, headless=True)
+        page = browser.new_page(viewport={"width": 1366, "height": 768})
+        page.goto(served["url"])
+        wait_for(page, lambda: controlling(page), timeout=30, what="control")
+        state = lambda: page.evaluate("window.lilacState")  # noqa: E731
+        type_words(page, exemplar(session, "instruction", "open-drawer"), lambda: state()["instruction"])
+        axes = np.array(wait_for(page, lambda: state()["axes"], what="axes"))
+        assert axes.shape == (3, 6) and session.stick_axes == 3
+        legend = wait_for(page, lambda: "R key" in page.text_content("#legend") and page.text_content("#legend"))
+        assert "F key" in legend and "R or" not in legend and "&uarr; or R" not in legend, legend
+
+        before = np.array(state()["ee"])
+        page.keyboard.down("r")  # the focus left the box with Enter: the keys steer
+        wait_for(page, lambda: session.snapshot()["z"][2] > 0.9, what="R on the third axis")
+        pushed = session.snapshot()
+        page.wait_for_timeout(1200)
+        page.keyboard.up("r")
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "three-axes.png"))
+        moved = np.array(state()["ee"]) - before
+        promised = np.array(pushed["axes"][2][:3])  # m/s of the third axis at a full push
+        assert pushed["z"][:2] == [0.0, 0.0]
+        assert float(moved @ promised) > 0.3 * 1.2 * float(promised @ promised) > 0, (moved, promised)
+        browser.close()

@@ -5,6 +5,7 @@ from lilac.app.messages import MAX_AUDIO_BYTES, MAX_BYTES, MessageError, parse
 
 def test_valid_messages_are_normalised():
     assert parse('{"type": "input", "z": [0.5, -1]}') == {"type": "input", "z": [0.5, -1.0], "seq": 0}
+    assert parse('{"type": "input", "z": [0.5, -1, 0]}')["z"] == [0.5, -1.0, 0.0]  # a 3-axis space
     assert parse('{"type": "reset", "task": "open-drawer"}')["seed"] is None
     assert parse('{"type": "record", "on": true}')["on"] is True
     assert parse('{"type": "frames", "on": false}') == {"type": "frames", "on": False}
@@ -19,6 +20,8 @@ def test_valid_messages_are_normalised():
     [
         ('{"type": "input", "z": [NaN, 0]}', "finite"),
         ('{"type": "input", "z": [1.5, 0]}', "in \\[-1"),
+        ('{"type": "input", "z": []}', "one to six numbers"),
+        ('{"type": "input", "z": [0, 0, 0, 0, 0, 0, 0]}', "one to six numbers"),
         ('{"type": "reset", "seed": 4294967296}', "seed"),
         ('{"type": "view", "yaw": NaN}', "finite"),
         ('{"type": "view", "yaw": 1e9}', "yaw"),

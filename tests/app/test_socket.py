@@ -19,7 +19,7 @@ BAD_MESSAGES = [
     '{"type": "input", "z": [Infinity, 0]}',
     '{"type": "input", "z": [2.0, 0]}',
     '{"type": "input", "z": ["a", 0]}',
-    '{"type": "input", "z": [0.1]}',
+    '{"type": "input", "z": [0, 0, 0, 0, 0, 0, 0]}',  # more numbers than any stick has axes
     '{"type": "input", "z": [true, 0]}',
     '{"type": "input", "z": [0, 0], "seq": -1}',
     '{"type": "input", "z": [0, 0], "extra": 1}',

@@ -18,7 +18,7 @@ MAX_TEXT = 12_000  # characters; the language layer refuses anything over 200 wi
 MAX_BYTES = 6 * MAX_TEXT + 1024  # room for MAX_TEXT characters however JSON escapes them
 SEED_LIMIT = 2**32
 PING_LIMIT = 2**31  # ping ids the server draws
-STICK_SIZES = (2, 6)  # a 2-axis stick; 6 axes in teleop (x, y, z, roll, pitch, yaw)
+STICK_SIZES = range(1, 7)  # a latent space's axes (2 for the paper's stick); 6 in teleop (x, y, z, roll, pitch, yaw)
 MAX_AUDIO_BYTES = 512 * 1024  # a 16 s WAV at 16 kHz; the page's Opus clips take about 4 KB a second
 YAW_LIMIT = 360.0  # degrees either way: the page sends its camera's yaw in [0, 360)
 
@@ -74,7 +74,7 @@ def parse(raw: str | bytes, extra: dict[str, Callable[[dict], dict]] | None = No
         _fields(message, {"z", "seq"})
         z = message.get("z")
         if not isinstance(z, list) or len(z) not in STICK_SIZES:
-            raise MessageError("z must be a list of two numbers (six in teleop)")
+            raise MessageError("z must be a list of one to six numbers, one per stick axis")
         seq = message.get("seq", 0)
         if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq < 2**53:
             raise MessageError("seq must be a non-negative integer")

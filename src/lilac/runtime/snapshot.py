@@ -70,7 +70,7 @@ class Snapshots:
                 "stack": [m.text for m in policy.stack],
                 "understood": [m.exemplar for m in policy.stack],
                 "axes": axes,
-                "keys": describe(np.array(axes).T, getattr(policy, "view_yaw", 0.0)) if len(axes) == 2 else [],
+                "keys": describe(np.array(axes).T, getattr(policy, "view_yaw", 0.0)) if 0 < len(axes) < 6 else [],
                 "z": self._stick[0].round(3).tolist(),
                 "applied_input": self._applied_seq,
                 "watchdog": self.watchdog_tripped(),

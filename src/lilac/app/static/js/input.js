@@ -11,6 +11,9 @@ const SEND_MS = 50;
 const DEADBAND = 0.12;
 const STEER_KEYS = new Set(["ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight", "w", "a", "s", "d"]);
 const TELEOP_KEYS = new Set(["r", "f", "j", "l", "i", "k", "q", "e"]);
+// A latent space's axes beyond the first two, in order, each on a pair of keys (plus, minus), as
+// teleop's z, roll, pitch and yaw are; the gamepad's right stick gives the third and fourth.
+export const MORE_AXIS_KEYS = [["r", "f"], ["l", "j"], ["i", "k"], ["q", "e"]];
 
 const keys = new Set();
 const touch = { active: false, z: [0, 0] };
@@ -27,7 +30,14 @@ function keyboardZ() {
     return [axis(["ArrowUp", "w"], ["ArrowDown", "s"]), axis(["ArrowLeft", "a"], ["ArrowRight", "d"]),
       axis(["r"], ["f"]), axis(["l"], ["j"]), axis(["i"], ["k"]), axis(["q"], ["e"])];
   }
-  return [axis(["ArrowRight", "d"], ["ArrowLeft", "a"]), axis(["ArrowUp", "w"], ["ArrowDown", "s"])];
+  const more = MORE_AXIS_KEYS.slice(0, Math.max(0, stickAxes - 2)).map(([plus, minus]) => axis([plus], [minus]));
+  return [axis(["ArrowRight", "d"], ["ArrowLeft", "a"]), axis(["ArrowUp", "w"], ["ArrowDown", "s"]), ...more];
+}
+
+function steers(key) {
+  if (STEER_KEYS.has(key)) return true;
+  if (stickAxes === 6) return TELEOP_KEYS.has(key);
+  return MORE_AXIS_KEYS.slice(0, Math.max(0, stickAxes - 2)).some((pair) => pair.includes(key));
 }
 
 function gamepadZ() {
@@ -45,7 +55,7 @@ function gamepadZ() {
     // teleop: left stick x/y of the hand, right stick z (vertical) and yaw (horizontal),
     // triggers roll, bumpers pitch
     ? [-axis(1), -axis(0), -axis(3), value(7) - value(6), value(5) - value(4), -axis(2)]
-    : [pad.axes[0] || 0, -(pad.axes[1] || 0)];
+    : [pad.axes[0] || 0, -(pad.axes[1] || 0), -axis(3), axis(2), 0, 0].slice(0, stickAxes);
   return Math.hypot(...z) > DEADBAND ? z : null;
 }
 
@@ -106,7 +116,7 @@ function setupKeys() {
     const emptyBox = document.activeElement === $("utterance") && !$("utterance").value;
     if (typing() && !(emptyBox && event.key.startsWith("Arrow"))) return;
     const key = event.key.length === 1 ? event.key.toLowerCase() : event.key;
-    if (STEER_KEYS.has(key) || (stickAxes === 6 && TELEOP_KEYS.has(key))) {
+    if (steers(key)) {
       keys.add(key);
       event.preventDefault();
     } else if (key === " " && !activatesWithSpace(document.activeElement)) {

@@ -8,6 +8,7 @@
 
 import * as THREE from "../../vendor/three/three.module.js";
 import { link, on, send } from "../connection.js";
+import { MORE_AXIS_KEYS } from "../input.js";
 import { ControlArrows } from "./arrows.js";
 import { applyPoses, buildScene, headlight } from "./build.js";
 import { Cameras } from "./camera.js";
@@ -116,12 +117,17 @@ export class View3D {
     const keys = this.keys;
     let lines = [];
     if (keys && keys.count === 6) lines = TELEOP_LEGEND;
-    else if (keys && keys.words.length === 2) {
-      const [x, y] = keys.words;
-      lines = [`&larr; left arrow: ${x.minus} &middot; right arrow &rarr;: ${x.plus}`,
-        `&uarr; up arrow: ${y.plus} &middot; down arrow &darr;: ${y.minus}`];
+    else if (keys) {
+      lines = keys.words.map((w, i) => [
+        `&larr; left arrow: ${w.minus} &middot; right arrow &rarr;: ${w.plus}`,
+        `&uarr; up arrow: ${w.plus} &middot; down arrow &darr;: ${w.minus}`,
+      ][i] ?? `${MORE_AXIS_KEYS[i - 2][0].toUpperCase()} key: ${w.plus} &middot; ` +
+        `${MORE_AXIS_KEYS[i - 2][1].toUpperCase()} key: ${w.minus}`);
     }
-    const which = keys && keys.count === 6 ? "its key" : "&rarr; or &uarr;";
+    const plusKeys = ["&rarr;", "&uarr;", ...MORE_AXIS_KEYS.map(([plus]) => plus.toUpperCase())];
+    const named = keys ? plusKeys.slice(0, keys.count) : [];
+    const listed = named.length > 1 ? `${named.slice(0, -1).join(", ")} or ${named.at(-1)}` : named[0];
+    const which = keys && keys.count === 6 ? "its key" : listed;
     const text = !keys ? "" : lines.map((t, i) => `<div><b class="swatch-${i}"></b>${t}</div>`).join("") +
       `<div class="muted">each arrow: where ${which} takes the hand in ${this.arrows.seconds} s of a full push</div>`;
     if ($("legend").dataset.html !== text) $("legend").innerHTML = $("legend").dataset.html = text;
