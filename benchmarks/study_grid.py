@@ -3,9 +3,9 @@
 Each study directory is one (data seed, training seed) cell, named ``PREFIX-D-T`` under ``--root``
 (``lilac study --data DATA-D --runs RUNS-D-T --out ROOT/study-D-T``). Prints JSON: per cell and
 condition the pooled completion, corrections per episode and share of ticks in correction, each
-task's completion, LILA's frozen failures and whether H1 held; then per condition the mean, min and
-max over cells and the lowest task completion of every data seed. ``--markdown`` prints the tables
-docs/results uses instead.
+task's completion, the failures by kind (``lilac.study.results.failure``) and whether H1 held;
+then per condition the mean, min and max over cells and the lowest task completion of every data
+seed. ``--markdown`` prints the tables docs/results uses instead.
 
     .venv/bin/python benchmarks/study_grid.py --root out/grid [--markdown]
 """
