@@ -284,7 +284,7 @@ def test_a_three_axis_space_steers_its_third_axis_on_r_and_f(tiny_dataset, encod
         axes = np.array(wait_for(page, lambda: state()["axes"], what="axes"))
         assert axes.shape == (3, 6) and session.stick_axes == 3
         legend = wait_for(page, lambda: "R key" in page.text_content("#legend") and page.text_content("#legend"))
-        assert "F key" in legend and "R or" not in legend and "&uarr; or R" not in legend, legend
+        assert "F key" in legend and "\u2191 or R takes the hand" in legend, legend
 
         before = np.array(state()["ee"])
         page.keyboard.down("r")  # the focus left the box with Enter: the keys steer
