@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.app_fixtures import CHROMIUM, FLAGS, controlling, type_words, wait_for
+from tests.app_fixtures import CHROMIUM, FLAGS, controlling, serving, type_words, wait_for
 
 ARTIFACTS = Path(os.environ.get("LILAC_ARTIFACTS", "out/test-artifacts"))
 
@@ -262,7 +262,6 @@ def test_a_three_axis_space_steers_its_third_axis_on_r_and_f(tiny_dataset, encod
     from lilac.runtime.policy import Policy
     from lilac.runtime.session import Session
     from lilac.training.train import TrainConfig, train
-    from tests.app_fixtures import serving
 
     train(
         tiny_dataset,

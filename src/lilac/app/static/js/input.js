@@ -10,9 +10,9 @@ const $ = (id) => document.getElementById(id);
 const SEND_MS = 50;
 const DEADBAND = 0.12;
 const STEER_KEYS = new Set(["ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight", "w", "a", "s", "d"]);
-const TELEOP_KEYS = new Set(["r", "f", "j", "l", "i", "k", "q", "e"]);
-// A latent space's axes beyond the first two, in order, each on a pair of keys (plus, minus), as
-// teleop's z, roll, pitch and yaw are; the gamepad's right stick gives the third and fourth.
+// The stick's axes beyond the first two, in order, each on a pair of keys (plus, minus): teleop's
+// z, roll, pitch and yaw, and a latent space's third to sixth (the gamepad's right stick gives its
+// third and fourth).
 export const MORE_AXIS_KEYS = [["r", "f"], ["l", "j"], ["i", "k"], ["q", "e"]];
 
 const keys = new Set();
@@ -21,23 +21,23 @@ let seq = 0;
 let gamepadButtons = [];
 let stickAxes = 2; // 6 in the teleop condition
 
+// The key pairs of this stick's axes beyond the first two (all four in teleop).
+const moreAxisKeys = () => MORE_AXIS_KEYS.slice(0, Math.max(0, stickAxes - 2));
+
 function keyboardZ() {
   const has = (...names) => names.some((n) => keys.has(n));
   const axis = (plus, minus) => (has(...plus) ? 1 : 0) - (has(...minus) ? 1 : 0);
+  const more = moreAxisKeys().map(([plus, minus]) => axis([plus], [minus]));
   if (stickAxes === 6) {
     // teleop: W/S forward/back (+x away from the robot), A/D left/right (+y is the robot's left),
     // R/F up/down, J/L roll, I/K pitch, Q/E yaw
-    return [axis(["ArrowUp", "w"], ["ArrowDown", "s"]), axis(["ArrowLeft", "a"], ["ArrowRight", "d"]),
-      axis(["r"], ["f"]), axis(["l"], ["j"]), axis(["i"], ["k"]), axis(["q"], ["e"])];
+    return [axis(["ArrowUp", "w"], ["ArrowDown", "s"]), axis(["ArrowLeft", "a"], ["ArrowRight", "d"]), ...more];
   }
-  const more = MORE_AXIS_KEYS.slice(0, Math.max(0, stickAxes - 2)).map(([plus, minus]) => axis([plus], [minus]));
   return [axis(["ArrowRight", "d"], ["ArrowLeft", "a"]), axis(["ArrowUp", "w"], ["ArrowDown", "s"]), ...more];
 }
 
 function steers(key) {
-  if (STEER_KEYS.has(key)) return true;
-  if (stickAxes === 6) return TELEOP_KEYS.has(key);
-  return MORE_AXIS_KEYS.slice(0, Math.max(0, stickAxes - 2)).some((pair) => pair.includes(key));
+  return STEER_KEYS.has(key) || moreAxisKeys().some((pair) => pair.includes(key));
 }
 
 function gamepadZ() {
