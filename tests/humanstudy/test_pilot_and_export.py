@@ -5,6 +5,7 @@ import csv
 import json
 import re
 
+import numpy as np
 import pytest
 
 from lilac.cli import main
@@ -74,3 +75,27 @@ def test_a_pilot_of_six_then_analyze_and_export_with_its_codebook(tiny_dataset, 
         assert sorted(person["order"].split(">")) == sorted(CONDITIONS)
     scales = {(a["instrument"], a["scale_min"], a["scale_max"]) for a in answers}
     assert scales == {("survey", "1", "7"), ("workload", "0", "100")}
+
+
+@pytest.mark.slow  # two tiny runs to train, a video to render and two people: about a minute
+def test_a_pilot_steers_a_three_axis_space_with_as_many_numbers(tiny_dataset, encoder, tmp_path, capsys):
+    """Runs trained with ``--latent-dim 3``: the pilot's stick sends three numbers, so the robot it
+    rehearses with moves in every recorded trial (with two it would be refused and hold still)."""
+    from lilac.data.dataset import load
+    from lilac.training.train import TrainConfig, train
+
+    for kind in ("lila", "lilac"):
+        config = TrainConfig(model=kind, latent_dim=3, epochs=20, val_episodes=3)
+        train(tiny_dataset, tmp_path / "runs" / kind, config, encoder=encoder, progress=False)
+    study = new_study(tmp_path / "study", tiny_dataset, participants=2, conditions=("lila", "lilac"))
+    runs = [str(tmp_path / "runs" / kind) for kind in ("lila", "lilac")]
+    argv = ["human-study", "pilot", "--study", str(study), "--run", *runs, "--participants", "2", "--speed", "2"]
+    assert main(argv) == 0
+    assert "validate: ok" in capsys.readouterr().out
+    for person in ("P01", "P02"):
+        data = load(study / "pilot" / "participants" / person / "dataset")
+        attempts = [row for row in data.episodes if row["length"] >= 5]  # a rehearsed redo may end at once
+        assert len(attempts) >= 4, [row["length"] for row in data.episodes]  # each condition: practice, trial
+        for row in attempts:
+            moved = np.linalg.norm(data.actions[data.episode_slice(row), :3], axis=1).sum()
+            assert moved > 0.005, (person, row["episode_index"], moved)

@@ -30,9 +30,14 @@ from lilac.world.tasks import TASK_INSTRUCTIONS
 
 SEND_SECONDS = 0.05  # the stick, as the page sends it
 PACE = {"study": (4.0, 10)}  # study messages a second and a burst: under the server's own limit (app.limits)
-PUSH = (0.8, 0.2)
+PUSH = (0.8, 0.2)  # the first two stick axes; any further axis of a larger space at rest
 CORRECTION = "no, a bit more to the left"
 REASONS = {"redo": "pilot: a redo, to rehearse it", "abort": "pilot: an abort, to rehearse it"}
+
+
+def stick(axes: int) -> list[float]:
+    """The pilot's push for a stick of ``axes`` numbers, as many as the condition's space has."""
+    return [*PUSH[:axes], *[0.0] * max(axes - len(PUSH), 0)]
 
 
 def make_pilot_study(study: Path, out: Path, participants: int, seconds: float | None) -> Path:
@@ -140,7 +145,7 @@ class ScriptedPerson:
         said, seq = False, 0
         while page.status.get("phase") == "running":
             seq += 1
-            await page.send({"type": "input", "z": list(PUSH), "seq": seq})
+            await page.send({"type": "input", "z": stick(page.state.get("stick_axes", len(PUSH))), "seq": seq})
             if not said and page.status.get("elapsed", 0) >= 0.5:
                 await page.send({"type": "say", "text": CORRECTION})  # refused by a method without corrections
                 said = True
