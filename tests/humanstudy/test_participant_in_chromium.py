@@ -126,6 +126,7 @@ def test_a_participant_in_chromium_through_a_killed_and_restarted_server(tiny_da
             at(page, 2)
 
             kinds, videos_played = {}, 0  # step -> its kind, as the page went through them
+            presets_pressed: set[str] = set()
             while (v := view(page)).get("kind") != "done":
                 step, kind = v["step"], v["kind"]
                 kinds[step] = kind
@@ -145,6 +146,12 @@ def test_a_participant_in_chromium_through_a_killed_and_restarted_server(tiny_da
                     page.press("#utterance", "Enter")
                     wait_for(page, lambda: page.evaluate("window.lilacState.instruction"), what="the instruction")
                     page.click("#view")  # the keys steer
+                    if kind == "practice" and "side" not in presets_pressed:  # Tab to a preset, Enter presses it
+                        page.focus("#presets [data-view='side']")
+                        page.keyboard.press("Enter")
+                        wait_for(page, lambda: page.evaluate("window.lilacView.preset") == "side", what="side")
+                        assert page.evaluate("document.activeElement.id") != "utterance"
+                        presets_pressed.add("side")
                     page.keyboard.down("ArrowRight")
                     if kind == "trial" and condition_at(root, step) == "lilac":
                         page.fill("#utterance", correction)

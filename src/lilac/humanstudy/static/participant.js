@@ -328,7 +328,8 @@ window.addEventListener("keydown", (event) => {
 document.addEventListener("keydown", (event) => {
   const active = document.activeElement;
   const typing = active && ["INPUT", "TEXTAREA"].includes(active.tagName) && !["radio", "checkbox"].includes(active.type);
-  if (event.key === "Enter" && !typing && !byId("episode").hidden && study.status && study.status.phase === "running") {
+  const pressing = active && ["BUTTON", "SUMMARY", "SELECT"].includes(active.tagName); // Enter presses it, as anywhere
+  if (event.key === "Enter" && !typing && !pressing && !byId("episode").hidden && study.status && study.status.phase === "running") {
     byId("utterance").focus();
     event.preventDefault();
   }
