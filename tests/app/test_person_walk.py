@@ -190,6 +190,41 @@ def test_space_works_the_control_tab_reached_and_the_gripper_elsewhere(person_ap
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
+def test_a_preset_tabbed_to_and_pressed_gives_the_keys_back_to_the_stick(person_app, page):
+    """A person tabs to the Top preset (its key, 3, is written on it) and presses Enter: the view
+    changes, and then the arrows steer and Space closes the gripper, not the preset again."""
+    session = person_app["app"].state.session
+    session.reset("open-drawer", 2, "lilac")
+    say(page, "open the drawer", lambda: state(page)["instruction"], "the instruction")
+    for _ in range(60):
+        if page.evaluate("document.activeElement && document.activeElement.id") == "view-top":
+            break
+        page.keyboard.press("Tab")
+    else:
+        raise AssertionError("Tab never reached the Top preset")
+    assert page.text_content("#view-top").split() == ["3", "Top"]
+    page.keyboard.press("Enter")
+    wait_for(page, lambda: view(page).get("preset") == "top", what="the top preset from Enter")
+    assert np.linalg.norm(hold(page, "ArrowUp", 600)) > 0.01
+    # A press the robot could not take (the page or the server stalled past the watchdog) is said to
+    # be dropped; the person reads that and presses again.
+    for _ in range(3):
+        dropped = page.text_content("#log").count("press again")
+        page.keyboard.press(" ")
+        wait_for(
+            page,
+            lambda dropped=dropped: (
+                session.robot.gripper_closed or page.text_content("#log").count("press again") > dropped
+            ),
+            10,
+            "the gripper closed by Space after the preset, or word that the press was dropped",
+        )
+        if session.robot.gripper_closed:
+            break
+    assert session.robot.gripper_closed and view(page).get("preset") == "top" and not page.errors, page.errors
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
 @pytest.mark.parametrize(
     "seeds", [pytest.param((0,), id="seed0"), pytest.param((1, 2, 3), id="more", marks=pytest.mark.slow)]
 )

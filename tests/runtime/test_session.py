@@ -189,6 +189,7 @@ def test_stop_and_the_watchdog_hold_the_gripper_too(session):
     for _ in range(5):
         session.tick()
     assert abs(session.robot.gripper_opening() - opening) < 1e-4, "a close ran while stopped"
+    assert session.messages[-1] == "gripper press dropped: the robot is holding (stopped)"
     session.say(correction(session))  # resumes; the press made while stopped was dropped, not kept
     steer(session, [0.0, 0.0], 5)
     assert abs(session.robot.gripper_opening() - opening) < 1e-4
@@ -198,6 +199,7 @@ def test_stop_and_the_watchdog_hold_the_gripper_too(session):
     for _ in range(5):
         session.tick()
     assert abs(session.robot.gripper_opening() - opening) < 1e-4, "a close ran under the watchdog"
+    assert session.messages[-1].endswith("(no fresh stick input: press again)"), session.messages[-1]
     assert np.abs(session.robot.state()[:7] - q_before).max() < 1e-3
     assert not any(commanded for _, commanded, _ in list(session.motion_log)[-5:])
     session.set_input([0.0, 0.0])

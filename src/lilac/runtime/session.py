@@ -228,6 +228,15 @@ class Session(Dialogue, RecordMode, Snapshots):
         """Stopped, paused, faulted or stale: the arm holds and gripper presses are dropped."""
         return bool(self._stopped or self.paused or self.fault or self.watchdog_tripped())
 
+    def _hold_reason(self) -> str:
+        if self._stopped:
+            return "stopped"
+        if self.paused:
+            return str(self.paused)
+        if self.fault:
+            return "robot fault: let go of the stick"
+        return "no fresh stick input: press again"
+
     def tick(self) -> None:
         """One control step: read the stick (or let imitation act), step the robot, record."""
         with self.lock:
@@ -275,7 +284,9 @@ class Session(Dialogue, RecordMode, Snapshots):
         if held and ready:
             robot.hold()
             report = {"safety": {}}
-            action = np.zeros(7)  # hold means hold: nothing commanded, a gripper press dropped
+            if action[6]:  # hold means hold: the press is dropped, and the person is told, not left guessing
+                self.messages.append(f"gripper press dropped: the robot is holding ({self._hold_reason()})")
+            action = np.zeros(7)
         else:  # moving, idle before an instruction (the gripper still works), or homing
             report = robot.step(action)
         self.motion_log.append((now, bool(np.any(action != 0.0)), robot.tcp_pose()[0]))

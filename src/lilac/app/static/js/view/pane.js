@@ -14,11 +14,11 @@ const MARKUP = `
       <div id="camera-insets"></div>
     </div>
     <div id="presets" class="overlay" role="group" aria-label="camera">
-      <button data-view="operator" id="view-operator" title="from behind the robot, where you stand to operate it (key 1)">Operator</button>
-      <button data-view="side" id="view-side" title="from the robot's right (key 2)">Side</button>
-      <button data-view="top" id="view-top" title="from above (key 3)">Top</button>
-      <button data-view="across" id="view-across" title="across the desk, facing the robot (key 4)">Across</button>
-      <button data-view="hand" id="view-hand" title="close behind the hand, following it (key 5)">Hand</button>
+      <button data-view="operator" id="view-operator" title="from behind the robot, where you stand to operate it (key 1)"><kbd>1</kbd> Operator</button>
+      <button data-view="side" id="view-side" title="from the robot's right (key 2)"><kbd>2</kbd> Side</button>
+      <button data-view="top" id="view-top" title="from above (key 3)"><kbd>3</kbd> Top</button>
+      <button data-view="across" id="view-across" title="across the desk, facing the robot (key 4)"><kbd>4</kbd> Across</button>
+      <button data-view="hand" id="view-hand" title="close behind the hand, following it (key 5)"><kbd>5</kbd> Hand</button>
     </div>
     <div id="announce" class="overlay" role="status"></div>
     <div id="inset-frame" class="overlay"><span>hand close-up</span></div>

@@ -75,7 +75,12 @@ export class View3D {
     on("role", () => this.sendYaw(true));
     this.cameras.onMove(() => this.sendYaw(false));
     const presets = [...document.querySelectorAll("#presets [data-view]")];
-    presets.forEach((button) => button.addEventListener("click", () => this.usePreset(button.dataset.view)));
+    // A chosen view gives the keys back to the stick: Space on a still-focused preset would press it
+    // again instead of the gripper.
+    presets.forEach((button) => button.addEventListener("click", () => {
+      this.usePreset(button.dataset.view);
+      button.blur();
+    }));
     document.addEventListener("keydown", (event) => { // 1-5: the presets, unless typing
       const index = Number(event.key) - 1;
       if (!presets[index] || event.repeat || event.ctrlKey || event.altKey || event.metaKey) return;
