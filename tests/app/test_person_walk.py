@@ -96,6 +96,15 @@ def use_preset(page, name: str) -> float:
     return state(page)["view_yaw"]
 
 
+def tab_to(page, element_id: str, what: str) -> None:
+    """Tab, as a person does, until ``element_id`` has the focus."""
+    for _ in range(60):
+        if page.evaluate("document.activeElement && document.activeElement.id") == element_id:
+            return
+        page.keyboard.press("Tab")
+    raise AssertionError(f"Tab never reached {what}")
+
+
 def hold(page, key: str, ms: int = 1000) -> np.ndarray:
     """How far the hand moved while ``key`` was held (robot frame, once it has settled)."""
     before = np.array(state(page)["ee"])
@@ -170,12 +179,7 @@ def test_space_works_the_control_tab_reached_and_the_gripper_elsewhere(person_ap
     session = person_app["app"].state.session
     session.reset("open-drawer", 1, "lilac")
     opening = state(page)["gripper_opening"]
-    for _ in range(60):
-        if page.evaluate("document.activeElement && document.activeElement.id") == "record":
-            break
-        page.keyboard.press("Tab")
-    else:
-        raise AssertionError("Tab never reached the Record checkbox")
+    tab_to(page, "record", "the Record checkbox")
     page.keyboard.press(" ")
     wait_for(page, lambda: state(page)["recording"], 30, "record mode from Space on the checkbox")
     page.wait_for_timeout(600)
@@ -196,12 +200,7 @@ def test_a_preset_tabbed_to_and_pressed_gives_the_keys_back_to_the_stick(person_
     session = person_app["app"].state.session
     session.reset("open-drawer", 2, "lilac")
     say(page, "open the drawer", lambda: state(page)["instruction"], "the instruction")
-    for _ in range(60):
-        if page.evaluate("document.activeElement && document.activeElement.id") == "view-top":
-            break
-        page.keyboard.press("Tab")
-    else:
-        raise AssertionError("Tab never reached the Top preset")
+    tab_to(page, "view-top", "the Top preset")
     assert page.text_content("#view-top").split() == ["3", "Top"]
     page.keyboard.press("Enter")
     wait_for(page, lambda: view(page).get("preset") == "top", what="the top preset from Enter")
