@@ -105,6 +105,25 @@ def tab_to(page, element_id: str, what: str) -> None:
     raise AssertionError(f"Tab never reached {what}")
 
 
+def press_space_for_the_gripper(page, session, what: str) -> None:
+    """Space, and again if the log says the press was dropped (a stall past the watchdog, as on a
+    loaded machine), as a person reading the log would; the gripper must close within three."""
+    for _ in range(3):
+        dropped = page.text_content("#log").count("press again")
+        page.keyboard.press(" ")
+        wait_for(
+            page,
+            lambda dropped=dropped: (
+                session.robot.gripper_closed or page.text_content("#log").count("press again") > dropped
+            ),
+            10,
+            f"{what}, or word that the press was dropped",
+        )
+        if session.robot.gripper_closed:
+            return
+    raise AssertionError(f"three presses dropped: {what}")
+
+
 def hold(page, key: str, ms: int = 1000) -> np.ndarray:
     """How far the hand moved while ``key`` was held (robot frame, once it has settled)."""
     before = np.array(state(page)["ee"])
@@ -188,8 +207,7 @@ def test_space_works_the_control_tab_reached_and_the_gripper_elsewhere(person_ap
     wait_for(page, lambda: not state(page)["recording"], 30, "record mode off from Space")
     page.keyboard.press("/")  # into the box, and Enter on it empty leaves it: the focus is on no control
     page.keyboard.press("Enter")
-    page.keyboard.press(" ")
-    wait_for(page, lambda: session.robot.gripper_closed, 10, "the gripper closed by Space on the view")
+    press_space_for_the_gripper(page, session, "the gripper closed by Space on the view")
     assert not page.errors, page.errors
 
 
@@ -205,21 +223,7 @@ def test_a_preset_tabbed_to_and_pressed_gives_the_keys_back_to_the_stick(person_
     page.keyboard.press("Enter")
     wait_for(page, lambda: view(page).get("preset") == "top", what="the top preset from Enter")
     assert np.linalg.norm(hold(page, "ArrowUp", 600)) > 0.01
-    # A press the robot could not take (the page or the server stalled past the watchdog) is said to
-    # be dropped; the person reads that and presses again.
-    for _ in range(3):
-        dropped = page.text_content("#log").count("press again")
-        page.keyboard.press(" ")
-        wait_for(
-            page,
-            lambda dropped=dropped: (
-                session.robot.gripper_closed or page.text_content("#log").count("press again") > dropped
-            ),
-            10,
-            "the gripper closed by Space after the preset, or word that the press was dropped",
-        )
-        if session.robot.gripper_closed:
-            break
+    press_space_for_the_gripper(page, session, "the gripper closed by Space after the preset")
     assert session.robot.gripper_closed and view(page).get("preset") == "top" and not page.errors, page.errors
 
 
