@@ -96,10 +96,10 @@ def use_preset(page, name: str) -> float:
     return state(page)["view_yaw"]
 
 
-def tab_to(page, element_id: str, what: str) -> None:
-    """Tab, as a person does, until ``element_id`` has the focus."""
+def tab_to(page, selector: str, what: str) -> None:
+    """Tab, as a person does, until the element ``selector`` names has the focus."""
     for _ in range(60):
-        if page.evaluate("document.activeElement && document.activeElement.id") == element_id:
+        if page.evaluate("s => !!document.activeElement && document.activeElement.matches(s)", selector):
             return
         page.keyboard.press("Tab")
     raise AssertionError(f"Tab never reached {what}")
@@ -198,7 +198,7 @@ def test_space_works_the_control_tab_reached_and_the_gripper_elsewhere(person_ap
     session = person_app["app"].state.session
     session.reset("open-drawer", 1, "lilac")
     opening = state(page)["gripper_opening"]
-    tab_to(page, "record", "the Record checkbox")
+    tab_to(page, "#record", "the Record checkbox")
     page.keyboard.press(" ")
     wait_for(page, lambda: state(page)["recording"], 30, "record mode from Space on the checkbox")
     page.wait_for_timeout(600)
@@ -218,13 +218,30 @@ def test_a_preset_tabbed_to_and_pressed_gives_the_keys_back_to_the_stick(person_
     session = person_app["app"].state.session
     session.reset("open-drawer", 2, "lilac")
     say(page, "open the drawer", lambda: state(page)["instruction"], "the instruction")
-    tab_to(page, "view-top", "the Top preset")
+    tab_to(page, "#view-top", "the Top preset")
     assert page.text_content("#view-top").split() == ["3", "Top"]
     page.keyboard.press("Enter")
     wait_for(page, lambda: view(page).get("preset") == "top", what="the top preset from Enter")
     assert np.linalg.norm(hold(page, "ArrowUp", 600)) > 0.01
     press_space_for_the_gripper(page, session, "the gripper closed by Space after the preset")
     assert session.robot.gripper_closed and view(page).get("preset") == "top" and not page.errors, page.errors
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
+def test_enter_on_a_summary_opens_it_and_elsewhere_goes_back_to_the_box(person_app, page):
+    """A person tabs to "Control space in numbers" and presses Enter: the details open, the cursor
+    stays there; Enter again closes them. From the view, Enter puts the cursor in the box."""
+    tab_to(page, "#numbers > summary", "the numbers' summary")
+    page.keyboard.press("Enter")
+    wait_for(page, lambda: page.evaluate("document.getElementById('numbers').open"), what="the details open")
+    assert not typing(page)
+    page.keyboard.press("Enter")
+    wait_for(page, lambda: not page.evaluate("document.getElementById('numbers').open"), what="the details shut")
+    page.keyboard.press("/")  # into the box, Enter on it empty leaves it; Enter again comes back
+    page.keyboard.press("Enter")
+    assert not typing(page)
+    page.keyboard.press("Enter")
+    assert typing(page) and not page.errors, page.errors
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")

@@ -325,12 +325,3 @@ const STEERING = new Set([" ", "ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight"
 window.addEventListener("keydown", (event) => {
   if (byId("episode").hidden && STEERING.has(event.key)) event.stopPropagation();
 }, true);
-document.addEventListener("keydown", (event) => {
-  const active = document.activeElement;
-  const typing = active && ["INPUT", "TEXTAREA"].includes(active.tagName) && !["radio", "checkbox"].includes(active.type);
-  const pressing = active && ["BUTTON", "SUMMARY", "SELECT"].includes(active.tagName); // Enter presses it, as anywhere
-  if (event.key === "Enter" && !typing && !pressing && !byId("episode").hidden && study.status && study.status.phase === "running") {
-    byId("utterance").focus();
-    event.preventDefault();
-  }
-});

@@ -91,14 +91,20 @@ function activatesWithSpace(element) {
     (tag === "INPUT" && ["checkbox", "radio", "button", "submit"].includes(element.type));
 }
 
+// What Enter presses on any page (a focused button, a summary that opens its details): Enter there
+// is the person's press, not a way back to the box.
+function pressedByEnter(element) {
+  const tag = element?.tagName;
+  return tag === "BUTTON" || tag === "SUMMARY" || (tag === "INPUT" && ["button", "submit"].includes(element.type));
+}
+
 // The keys steer in every state of the page: Enter (in the box) sends and leaves the box
 // (panel.js); Enter or "/" elsewhere comes back to it; the arrows steer from an empty box too
 // (there is no text to move through); a button pressed with the pointer gives the keys back.
 function backToTheBox(event) {
   const box = $("utterance");
   if (!box || typing() || event.repeat || box.offsetParent === null) return false;
-  const onButton = document.activeElement?.tagName === "BUTTON";
-  if (!(event.key === "/" || (event.key === "Enter" && !onButton))) return false;
+  if (!(event.key === "/" || (event.key === "Enter" && !pressedByEnter(document.activeElement)))) return false;
   box.focus();
   event.preventDefault();
   return true;
