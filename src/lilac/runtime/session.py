@@ -224,18 +224,18 @@ class Session(Dialogue, RecordMode, Snapshots):
     def watchdog_tripped(self) -> bool:
         return self.clock() - self._stick[1] > self.config.watchdog_seconds
 
-    def _held(self) -> bool:
-        """Stopped, paused, faulted or stale: the arm holds and gripper presses are dropped."""
-        return bool(self._stopped or self.paused or self.fault or self.watchdog_tripped())
-
-    def _hold_reason(self) -> str:
+    def _hold_reason(self) -> str | None:
+        """Why the arm holds and gripper presses are dropped (stopped, paused, faulted or stale), in
+        the words a dropped press is reported with; None: it does not hold."""
         if self._stopped:
             return "stopped"
         if self.paused:
             return str(self.paused)
         if self.fault:
             return "robot fault: let go of the stick"
-        return "no fresh stick input: press again"
+        if self.watchdog_tripped():
+            return "no fresh stick input: press again"
+        return None
 
     def tick(self) -> None:
         """One control step: read the stick (or let imitation act), step the robot, record."""
@@ -258,7 +258,8 @@ class Session(Dialogue, RecordMode, Snapshots):
         self._history.append(state)
         z, arrived, seq = self._stick
         now = self.clock()
-        ready, held = robot.ready, self._held()
+        ready, hold = robot.ready, self._hold_reason()
+        held = hold is not None
         moving = ready and not held and self.policy.current is not None
         action = np.zeros(7)
         self.applied_z = np.zeros_like(z)
@@ -285,7 +286,7 @@ class Session(Dialogue, RecordMode, Snapshots):
             robot.hold()
             report = {"safety": {}}
             if action[6]:  # hold means hold: the press is dropped, and the person is told, not left guessing
-                self.messages.append(f"gripper press dropped: the robot is holding ({self._hold_reason()})")
+                self.messages.append(f"gripper press dropped: the robot is holding ({hold})")
             action = np.zeros(7)
         else:  # moving, idle before an instruction (the gripper still works), or homing
             report = robot.step(action)
