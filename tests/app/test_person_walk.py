@@ -135,6 +135,32 @@ def hold(page, key: str, ms: int = 1000) -> np.ndarray:
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
+def test_enter_on_a_summary_opens_it_and_elsewhere_goes_back_to_the_box(person_app, page):
+    """A person tabs to "Control space in numbers" and presses Enter: the details open, the cursor
+    stays there, and they say what to do while no instruction is in force (this test runs first,
+    on the fresh session) and show the stick's axes once one is; Enter again closes them. From the
+    view, Enter puts the cursor in the box."""
+    tab_to(page, "#numbers > summary", "the numbers' summary")
+    page.keyboard.press("Enter")
+    wait_for(page, lambda: page.evaluate("document.getElementById('numbers').open"), what="the details open")
+    assert not typing(page)
+    if "type an instruction" in page.text_content("#stack"):
+        assert page.text_content("#axes") == "no control space yet: type an instruction"
+    page.keyboard.press("Enter")
+    wait_for(page, lambda: not page.evaluate("document.getElementById('numbers').open"), what="the details shut")
+    page.keyboard.press("/")  # into the box, Enter on it empty leaves it; Enter again comes back
+    page.keyboard.press("Enter")
+    assert not typing(page)
+    page.keyboard.press("Enter")
+    assert typing(page) and not page.errors, page.errors
+    say(page, "open the drawer", lambda: state(page)["instruction"], "the instruction")
+    tab_to(page, "#numbers > summary", "the numbers' summary")
+    page.keyboard.press("Enter")
+    rows = lambda: page.locator("#axes tr").all_text_contents()  # noqa: E731
+    wait_for(page, lambda: len(rows()) == 2 and "type an instruction" not in "".join(rows()), what="the axes")
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
 def test_the_key_that_names_a_direction_moves_the_hand_that_way_in_every_preset(person_app, page):
     session = person_app["app"].state.session
     session.reset("open-drawer", 0, "lilac")
@@ -225,23 +251,6 @@ def test_a_preset_tabbed_to_and_pressed_gives_the_keys_back_to_the_stick(person_
     assert np.linalg.norm(hold(page, "ArrowUp", 600)) > 0.01
     press_space_for_the_gripper(page, session, "the gripper closed by Space after the preset")
     assert session.robot.gripper_closed and view(page).get("preset") == "top" and not page.errors, page.errors
-
-
-@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")
-def test_enter_on_a_summary_opens_it_and_elsewhere_goes_back_to_the_box(person_app, page):
-    """A person tabs to "Control space in numbers" and presses Enter: the details open, the cursor
-    stays there; Enter again closes them. From the view, Enter puts the cursor in the box."""
-    tab_to(page, "#numbers > summary", "the numbers' summary")
-    page.keyboard.press("Enter")
-    wait_for(page, lambda: page.evaluate("document.getElementById('numbers').open"), what="the details open")
-    assert not typing(page)
-    page.keyboard.press("Enter")
-    wait_for(page, lambda: not page.evaluate("document.getElementById('numbers').open"), what="the details shut")
-    page.keyboard.press("/")  # into the box, Enter on it empty leaves it; Enter again comes back
-    page.keyboard.press("Enter")
-    assert not typing(page)
-    page.keyboard.press("Enter")
-    assert typing(page) and not page.errors, page.errors
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed")

@@ -111,7 +111,7 @@ function showState(state) {
   if (!$("numbers")?.open) setHTML("axes", ""); // the table only while someone reads it
   else setHTML("axes", "<tbody>" + (state.axes
     .map((axis, i) => `<tr><td class="axis-${i}">${names[i] || i}</td>${describeAxis(axis)}</tr>`)
-    .join("") || '<tr><td class="muted">no control space (imitation acts alone, or no instruction)</td></tr>') + "</tbody>");
+    .join("") || `<tr><td class="muted">${noSpace(state)}</td></tr>`) + "</tbody>");
   setHTML("subtasks", Object.entries(state.subtasks)
     .map(([name, done]) => `<span class="${done ? "done" : ""}">${done ? "&#10003; " : ""}${escape(name)}</span>`).join(""));
   setText("gripper-state", state.gripper_opening === null ? ""
@@ -124,6 +124,11 @@ function showState(state) {
   if ($("desk-words")) setHTML("desk-words", realDesk ? describeDesk(state) : "");
   if (setHTML("log", state.messages.map((m) => `<li>${escape(m)}</li>`).join(""))) $("log").scrollTop = $("log").scrollHeight;
   if ($("announce")) setText("announce", state.complete ? `Task complete: ${state.task}` : "");
+}
+
+function noSpace(state) {
+  if (state.condition === "imitation") return "no control space: imitation moves on its own";
+  return state.instruction ? "no control space" : "no control space yet: type an instruction";
 }
 
 function describeDesk(state) {
