@@ -7,6 +7,7 @@ import pytest
 from lilac.app.meshes import MAX_TRIANGLES, NORMAL_STEPS, draw_mesh, weld
 from lilac.app.scene import VIEWS, Mirror, export_scene, pose_message, read_scene
 from lilac.language.viewpoint import direction, to_robot, yaw_of_view
+from lilac.world.safety import SafetyLimits
 
 
 def test_the_export_describes_every_drawn_geom_and_mesh(sim):
@@ -72,14 +73,45 @@ def test_meshes_are_welded_and_creased():
     assert np.percentile(outward, 1) > 0.95  # smooth: the normals are the sphere's (its cut rims aside)
 
 
+PAGE_VIEW_ASPECT = 975 / 727  # the 3D view's pane on a 1366x768 page
+HAND_HEIGHT = 0.10  # the hand's body above its TCP
+
+
+def camera_axes(view) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The preset camera's forward, screen-right and screen-up directions, as three.js aims it (up = +z)."""
+    forward = np.subtract(view.target, view.position)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0, 0, 1])
+    right /= np.linalg.norm(right)
+    return forward, right, np.cross(right, forward)
+
+
+def on_screen(view, point) -> np.ndarray:
+    """Where ``point`` lands in ``view``'s picture: -1..1 across and up."""
+    forward, right, up = camera_axes(view)
+    ray = np.subtract(point, view.position)
+    half = np.tan(np.radians(view.fov) / 2)
+    return np.array([ray @ right / (half * PAGE_VIEW_ASPECT), ray @ up / half]) / (ray @ forward)
+
+
 @pytest.mark.parametrize("name", sorted(VIEWS))
 def test_left_in_a_correction_is_the_screens_left_in_every_preset(name):
     view = VIEWS[name]
-    forward = np.subtract(view.target, view.position)
-    right = np.cross(forward, [0, 0, 1])
-    right /= np.linalg.norm(right)
+    _, right, _ = camera_axes(view)
     yaw = yaw_of_view(view.position, view.target)
     for word, sign in (("left", -1), ("right", 1)):
         assert sign * direction(word, yaw)[:3] @ right > 0.99
         nearest = direction(to_robot(word, yaw), 0.0)[:3]  # the robot's primitive it is read as
         assert sign * nearest @ right > 0.7, f"{word} from the {name} view is read as {to_robot(word, yaw)}"
+
+
+@pytest.mark.parametrize("name", sorted(VIEWS))
+def test_a_hand_raised_to_the_workspace_top_stays_whole_in_every_preset(name):
+    """Over the tasks' part of the desk, a hand lifted as high as the safety box lets it go is in
+    the picture from its fingertips to the top of its body."""
+    top = SafetyLimits().workspace_high[2]
+    for x in np.linspace(0.3, 0.8, 11):
+        for y in np.linspace(-0.45, 0.45, 10):
+            for z in (top, top + HAND_HEIGHT):
+                where = f"({x:.2f}, {y:.2f}, {z:.2f})"
+                assert np.abs(on_screen(VIEWS[name], (x, y, z))).max() < 1.0, f"{where} off the {name} view"

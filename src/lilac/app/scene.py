@@ -57,7 +57,9 @@ class View:
 # yaw 15 degrees: directional words are read as in the robot's own frame, to the nearest axis).
 VIEWS = {
     "operator": View((-0.55, -0.3, 1.45), (0.6, 0.0, 0.05), 50),
-    "side": View(*CAMERAS["side"]),  # at the robot's right, facing its left
+    # At the robot's right, facing its left: the world's side camera aimed 15 cm higher, so a hand
+    # raised to the workspace's top (0.65 m) stays in the view with the side shelf's near edge.
+    "side": View(CAMERAS["side"][0], (0.6, 0.0, 0.25), CAMERAS["side"][2]),
     "top": View((0.5, 0.0, 1.85), (0.55, 0.0, 0.0), 50),  # straight down, the robot's forward up the screen
     # Across the desk, facing the robot (left and right swap): the overview camera's spot, 20 cm
     # higher, so the book on its side table shows over the bookshelf.
