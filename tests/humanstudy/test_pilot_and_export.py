@@ -78,20 +78,25 @@ def test_a_pilot_of_six_then_analyze_and_export_with_its_codebook(tiny_dataset, 
 
 
 @pytest.mark.slow  # two tiny runs to train, a video to render and two people: about a minute
-def test_a_pilot_steers_a_three_axis_space_with_as_many_numbers(tiny_dataset, encoder, tmp_path, capsys):
-    """Runs trained with ``--latent-dim 3``: the pilot's stick sends three numbers, so the robot it
-    rehearses with moves in every recorded trial (with two it would be refused and hold still)."""
+def test_a_pilot_steers_a_three_axis_space_with_as_many_numbers(tiny_dataset, tiny_runs, encoder, tmp_path, capsys):
+    """A run trained with ``--latent-dim 3`` beside the 2-axis one, as two conditions of one plan
+    (lilac and lilac-d3): the pilot's stick sends as many numbers as each space has, so the robot it
+    rehearses with moves in every recorded trial (with two numbers to three axes it would be refused
+    and hold still), and the analysis compares the two runs."""
     from lilac.data.dataset import load
     from lilac.training.train import TrainConfig, train
 
-    for kind in ("lila", "lilac"):
-        config = TrainConfig(model=kind, latent_dim=3, epochs=20, val_episodes=3)
-        train(tiny_dataset, tmp_path / "runs" / kind, config, encoder=encoder, progress=False)
-    study = new_study(tmp_path / "study", tiny_dataset, participants=2, conditions=("lila", "lilac"))
-    runs = [str(tmp_path / "runs" / kind) for kind in ("lila", "lilac")]
+    config = TrainConfig(model="lilac", latent_dim=3, epochs=20, val_episodes=3)
+    train(tiny_dataset, tmp_path / "d3" / "lilac", config, encoder=encoder, progress=False)
+    study = new_study(tmp_path / "study", tiny_dataset, participants=2, conditions=("lilac", "lilac-d3"))
+    assert (study / "materials" / "conditions" / "lilac-d3.md").read_text().startswith("# How this method works")
+    runs = [str(tiny_runs / "lilac"), str(tmp_path / "d3" / "lilac")]
     argv = ["human-study", "pilot", "--study", str(study), "--run", *runs, "--participants", "2", "--speed", "2"]
     assert main(argv) == 0
     assert "validate: ok" in capsys.readouterr().out
+    assert main(["human-study", "analyze", "--study", str(study / "pilot"), "--json"]) == 0
+    pairs = {(t["a"], t["b"]) for t in json.loads(capsys.readouterr().out)["tests"]["success_pairwise"]}
+    assert pairs == {("lilac-d3", "lilac")}
     for person in ("P01", "P02"):
         data = load(study / "pilot" / "participants" / person / "dataset")
         attempts = [row for row in data.episodes if row["length"] >= 5]  # a rehearsed redo may end at once

@@ -2,6 +2,7 @@
 
 import itertools
 import json
+import shutil
 from collections import Counter
 
 import pytest
@@ -122,12 +123,30 @@ def test_plan_is_written_with_config_and_materials_and_never_overwritten(tiny_da
     assert [p.id for p in plan.participants] == ["P01", "P02"]
 
 
+def test_a_second_run_of_a_kind_is_a_condition_of_its_own(tiny_dataset, tiny_runs, tmp_path):
+    """lilac and lilac-d3: the plan takes the name serve gives a second LILAC run (its folder), and
+    the new condition's description starts as its kind's."""
+    from lilac.commands.human_study import _check_runs
+
+    config = PlanConfig(participants=2, tasks_per_participant=1, conditions=("lilac", "lilac-d3"))
+    plan = make_plan(config, tiny_dataset)
+    write_plan(plan, tmp_path / "study")
+    described = tmp_path / "study" / "materials" / "conditions"
+    assert (described / "lilac-d3.md").read_text() == (described / "lilac.md").read_text()
+    second = tmp_path / "d3" / "lilac"
+    shutil.copytree(tiny_runs / "lilac", second)
+    _check_runs((tiny_runs / "lilac", second), plan)
+    with pytest.raises(ValueError, match="the plan's conditions are lilac, lilac-d3; the runs are lilac, lilac-"):
+        _check_runs((second, tiny_runs / "lilac"), plan)  # served first, d3/lilac is the plain lilac
+
+
 @pytest.mark.parametrize(
     ("config", "message"),
     [
         ({"tasks": ("fly",)}, "unknown task 'fly'"),
         ({"conditions": ("lilac",)}, "at least two conditions"),
         ({"conditions": ("lilac", "teleop")}, "unknown condition 'teleop'"),
+        ({"conditions": ("lilac", "lilac d3")}, "unknown condition 'lilac d3'; .* a kind and a label"),
         ({"participants": 0}, "--participants must be 1 to 999"),
         ({"tasks_per_participant": 6}, "--tasks-per-participant must be 1 to 5"),
         ({"trial_seconds": float("nan")}, "--trial-seconds must be 1 to 3600"),

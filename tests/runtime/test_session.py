@@ -317,7 +317,7 @@ def test_record_mode_pauses_an_unattended_episode_and_goes_on_with_it(session, t
 
 
 def test_two_runs_of_one_kind_are_served_side_by_side(tiny_runs, encoder, robot, tmp_path):
-    from lilac.app.launch import condition_name
+    from lilac.runtime.conditions import condition_name
 
     first = Policy.load(tiny_runs / "lilac", encoder=encoder)
     second = Policy.load(tiny_runs / "lilac", encoder=encoder)

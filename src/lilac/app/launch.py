@@ -24,6 +24,7 @@ def open_session(args, runs, teleop: bool = False, kinesthetic: bool = False):
     teleop/kinesthetic conditions when asked, as a ``Session`` (the app sets the frame of directions:
     ``args.frame``)."""
     from lilac.language.encoder import CachedEncoder, SentenceEncoder
+    from lilac.runtime.conditions import condition_name
     from lilac.runtime.policy import Policy
     from lilac.runtime.session import Session
 
@@ -62,20 +63,6 @@ def make_serve_robot(args):
     robot = make_robot("franka", host=args.robot_ip, site=load_site(args.site), config=config)
     print("\n".join(robot.describe()), flush=True)  # what the arm may do, before anyone steers it
     return robot
-
-
-def condition_name(kind: str, run: Path, taken) -> str:
-    """A run's condition: its model kind, or for a second run of that kind, the kind and the run's
-    folder name (two seeds of LILAC side by side: lilac and lilac-seed2)."""
-    if kind not in taken:
-        return kind
-    folder = run.resolve()
-    folder = folder.parent if folder.name == kind else folder  # runs-seed2/lilac: its parent names it
-    label = re.sub(r"-+", "-", re.sub(r"[^A-Za-z0-9_.-]+", "_", folder.name)).strip("_-") or "run"
-    name = label if label.startswith(f"{kind}-") else f"{kind}-{label}"
-    if name in taken:
-        raise ValueError(f"{run}: a second run that would be served as {name!r}; give its folder another name")
-    return name
 
 
 def make_transcriber(args):

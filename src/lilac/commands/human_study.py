@@ -48,7 +48,9 @@ class ServeArgs:
     study: StudyOrPlan = DEFAULT_STUDY
     """The study directory `human-study plan` made."""
     run: tuple[Path, ...] = DEFAULT_RUNS
-    """One trained run per condition of the plan (their kinds must be exactly the plan's conditions)."""
+    """One trained run per condition of the plan: a run is named by its kind, a second run of a kind
+    by the kind and its folder (d3/lilac after runs/lilac: lilac-d3); the names must be exactly the
+    plan's conditions."""
     host: str = "127.0.0.1"
     """Interface to bind (127.0.0.1: this machine only)."""
     port: int = 8000
@@ -142,23 +144,25 @@ def run_plan(args: PlanArgs) -> int:
 
 
 def _check_runs(runs: tuple[Path, ...], plan) -> None:
-    """One run per plan condition, each trained on the plan's data (the paper's same-data rule)."""
+    """One run per plan condition, named as `serve` names them, each trained on the plan's data (the
+    paper's same-data rule)."""
+    from lilac.runtime.conditions import condition_name
     from lilac.training.run import read_config
 
-    kinds = {}
+    names: dict[str, Path] = {}
     for run in runs:
         if not (run / "config.json").exists():
             raise FileNotFoundError(f"{run}: no trained run (train one with `lilac train`)")
         config = read_config(run)
-        kinds[config["model"]["kind"]] = run
+        names[condition_name(config["model"]["kind"], run, names)] = run
         theirs = config["summary"].get("dataset", {}).get("fingerprint")
         if theirs is None:
             warnings.warn(f"{run}: the run does not record its dataset; cannot check it used {plan.data}", stacklevel=2)
         elif theirs != plan.data_fingerprint:
             raise ValueError(f"{run}: trained on other data than the plan's {plan.data}")
-    if set(kinds) != set(plan.config.conditions):
+    if set(names) != set(plan.config.conditions):
         raise ValueError(
-            f"the plan's conditions are {', '.join(plan.config.conditions)}; the runs are {', '.join(kinds) or 'none'}"
+            f"the plan's conditions are {', '.join(plan.config.conditions)}; the runs are {', '.join(names) or 'none'}"
         )
 
 

@@ -7,7 +7,8 @@ the digest of the materials it ran under, so a change mid-study shows up in ``an
 
 - ``consent.md`` (agreed or declined on the page, logged with the time), ``declined.md``,
   ``instructions.md``, ``break.md`` (between conditions; ``{next}`` is the next method's name),
-  ``done.md`` and ``conditions/<condition>.md``: a title line (``# ...``), paragraphs separated by
+  ``done.md`` and ``conditions/<condition>.md`` (a second run of a kind, lilac-d3, starts from its
+  kind's text): a title line (``# ...``), paragraphs separated by
   blank lines, and ``- `` bullet lines. The page shows them as text (no markup is interpreted
   beyond that). A condition is never named to the participant: the page calls it by the plan's
   neutral label ("Method B").
@@ -35,6 +36,7 @@ from lilac.humanstudy.questionnaires import (
     read_toml,
     short_text,
 )
+from lilac.runtime.conditions import condition_kind
 
 FOLDER = "materials"
 DEFAULTS = Path(__file__).resolve().parent / "defaults"
@@ -60,10 +62,11 @@ def _names(conditions: tuple[str, ...], workload: bool) -> list[str]:
 def write_defaults(root: Path, config) -> None:
     """The default materials for a plan's conditions (never over files already there)."""
     folder = Path(root) / FOLDER
+    kinds = {f"conditions/{c}.md": f"conditions/{condition_kind(c)}.md" for c in config.conditions}
     for name in _names(config.conditions, config.nasa_tlx):
         if not (folder / name).exists():
             (folder / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(DEFAULTS / name, folder / name)
+            shutil.copyfile(DEFAULTS / kinds.get(name, name), folder / name)
 
 
 def _number_word(n: int) -> str:

@@ -23,12 +23,12 @@ import math
 from collections import Counter
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 
 from lilac.files import atomic_write_bytes
 from lilac.humanstudy.design import condition_orders, neutral_labels, practice_tasks, task_orders
+from lilac.runtime.conditions import MODEL_CONDITION
 from lilac.world.tasks import TASKS
 
 MAIN_CONDITIONS = ("imitation", "lila", "lilac")
@@ -53,8 +53,10 @@ class PlanConfig:
     """Timed trials per task and condition (the paper: 2)."""
     tasks: tuple[str, ...] = TASKS
     """Tasks to draw from."""
-    conditions: tuple[Literal["imitation", "lila", "lilac"], ...] = MAIN_CONDITIONS
-    """Conditions every participant uses (each needs a trained run at serve time)."""
+    conditions: tuple[str, ...] = MAIN_CONDITIONS
+    """Conditions every participant uses, each needing a trained run at serve time: imitation,
+    lila, lilac, or a second run of a kind named as `serve` names it, the kind and its folder
+    (lilac-d3 for a run in d3/lilac or in lilac-d3, served after the lilac one)."""
     trial_seconds: float = 60.0
     """Time limit of a trial, seconds of robot time (the simulated study's limit)."""
     practice_seconds: float = 120.0
@@ -133,9 +135,10 @@ def _check(config: PlanConfig) -> None:
         raise PlanError(f"--practice-task {config.practice_task} is one of --tasks: a practice task is one of its own")
     if len(set(config.tasks)) != len(config.tasks) or len(set(config.conditions)) != len(config.conditions):
         raise PlanError("--tasks and --conditions must not repeat a name")
-    bad = [c for c in config.conditions if c not in MAIN_CONDITIONS]
+    bad = [c for c in config.conditions if not MODEL_CONDITION.fullmatch(c)]
     if bad:
-        raise PlanError(f"unknown condition {bad[0]!r}; expected some of {', '.join(MAIN_CONDITIONS)}")
+        expected = f"{', '.join(MAIN_CONDITIONS)}, or a kind and a label (lilac-d3)"
+        raise PlanError(f"unknown condition {bad[0]!r}; expected some of {expected}")
     if len(config.conditions) < 2:
         raise PlanError("a within-subjects study needs at least two conditions")
     if not 1 <= config.participants <= 999:

@@ -34,7 +34,6 @@ sentence-encoder pass) before taking it, and record mode opens its dataset and c
 
 from __future__ import annotations
 
-import re
 import threading
 import time
 from collections import deque
@@ -44,6 +43,7 @@ import numpy as np
 from lilac.robot import make_robot
 from lilac.robot.base import Robot, RobotError
 from lilac.robot.cameras import CameraError
+from lilac.runtime.conditions import CONDITION_NAME, CONDITIONS
 from lilac.runtime.config import SessionConfig, SessionError
 from lilac.runtime.dialogue import Dialogue
 from lilac.runtime.keys import KeyFrame
@@ -52,9 +52,6 @@ from lilac.runtime.snapshot import Snapshots
 from lilac.world.controller import GRIPPER_CLOSE, GRIPPER_OPEN_CMD
 from lilac.world.tasks import get_task
 
-CONDITIONS = ("imitation", "lila", "lilac", "teleop", "kinesthetic")
-# A second run of a model kind is served as a condition of its own: "lilac-seed2" beside "lilac".
-CONDITION_NAME = re.compile(r"(?:imitation|lila|lilac)(?:-[A-Za-z0-9_.]+)*|teleop|kinesthetic")
 RELEASED = 0.05  # a stick this close to centre counts as let go (re-arms after a fault)
 
 
