@@ -47,6 +47,19 @@ def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path):
     assert proc.returncode == 2 and "unknown command 'nonsense'" in proc.stderr
 
 
+def test_a_flag_of_several_values_given_twice_is_refused_not_cut_to_its_last(tmp_path: Path):
+    """``--run A --run B`` would serve B alone; so would ``--tasks``, nested under a config too."""
+    for argv in (
+        ("serve", "--run", "out/a", "--run", "out/b"),
+        ("human-study", "plan", "--study", str(tmp_path / "s"), "--tasks", "open-drawer", "--tasks=water-plant"),
+    ):
+        proc = run(*argv)
+        flag = argv[-2] if argv[-2].startswith("--") else "--tasks"
+        assert proc.returncode == 2 and proc.stderr.strip().count("\n") == 0, proc.stderr
+        assert f"{flag} is given twice" in proc.stderr and f"({flag} A B)" in proc.stderr
+    assert not (tmp_path / "s").exists()
+
+
 def test_commands_groups_and_help_exit_as_a_shell_expects():
     proc = run("trian")
     assert (

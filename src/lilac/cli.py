@@ -6,9 +6,11 @@ Errors the user can fix (a bad task name, a missing file) end in one line on std
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import os
 import sys
+import typing
 from collections.abc import Callable
 
 import tyro
@@ -106,6 +108,24 @@ def _positional_as_flag(argv: list[str], flag: str | None) -> list[str]:
     return argv
 
 
+def _many_value_fields(args_type: type) -> set[str]:
+    """Names of the fields (nested ones too) that take several values after one flag (``--run A B``)."""
+    names: set[str] = set()
+    for name, hint in typing.get_type_hints(args_type).items():
+        if typing.get_origin(hint) in (tuple, list):
+            names.add(name.replace("_", "-"))
+        elif dataclasses.is_dataclass(hint):
+            names |= _many_value_fields(hint)
+    return names
+
+
+def _repeated_many_value_flag(args_type: type, argv: list[str]) -> str | None:
+    """A flag of several values given twice, which would keep only its last values, or None."""
+    many = _many_value_fields(args_type)
+    flags = [arg.split("=", 1)[0] for arg in argv if arg.startswith("--")]
+    return next((f for f in flags if flags.count(f) > 1 and f[2:].rsplit(".", 1)[-1] in many), None)
+
+
 def _usage(group: str | None = None) -> str:
     usage = f"lilac {group} <command>" if group else "lilac [group] <command>"
     lines = [f"usage: {usage} [options]   (lilac [group] <command> --help)", "", "commands:"]
@@ -140,6 +160,14 @@ def _dispatch(argv: list[str]) -> int:
     args_type, run = COMMANDS[key]
     rest = _positional_as_flag(argv[len(key) :], POSITIONAL_FLAG.get(key))
     rest = _fill_flag_defaults(rest, FLAG_DEFAULTS.get(key, {}))
+    repeated = _repeated_many_value_flag(args_type, rest)
+    if repeated:
+        print(
+            f"lilac {' '.join(key)}: error: {repeated} is given twice, and the second would replace the first; "
+            f"give every value after one {repeated} ({repeated} A B)",
+            file=sys.stderr,
+        )
+        return 2
     try:
         default = _preset_default(key, rest)
     except ValueError as exc:
