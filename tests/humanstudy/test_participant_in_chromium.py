@@ -142,8 +142,9 @@ def test_a_participant_in_chromium_through_a_killed_and_restarted_server(tiny_da
                     wait_for(page, lambda: page.is_visible("#start"), what="Start")
                     page.click("#start")
                     at(page, step, "running")
-                    page.fill("#utterance", instruction)
-                    page.press("#utterance", "Enter")
+                    wait_for(page, lambda: page.evaluate("document.activeElement.id") == "utterance", what="the box")
+                    page.keyboard.type(instruction)  # the episode starts with the cursor in the box
+                    page.keyboard.press("Enter")
                     wait_for(page, lambda: page.evaluate("window.lilacState.instruction"), what="the instruction")
                     page.click("#view")  # the keys steer
                     if kind == "practice" and "side" not in presets_pressed:  # Tab to a preset, Enter presses it

@@ -8,8 +8,8 @@
 // current step's full content, so a reload, a closed tab or a restarted server shows the same
 // step. The experimenter starts the session from their own screen; nothing here can. Everything
 // from the server is shown with textContent, never as HTML. The keys: Enter on the focused
-// button moves on, Tab and the arrow keys answer the forms, and in an episode Enter puts the
-// cursor in the text box, Enter sends, and the keys steer again.
+// button moves on, Tab and the arrow keys answer the forms; an episode starts with the cursor in
+// the text box, Enter sends and the keys steer, and Enter puts the cursor back in the box.
 
 import { on, send } from "/static/js/connection.js";
 import { blocks, buildForm, element, formAnswers, scaleItem } from "./forms.js";
@@ -269,7 +269,12 @@ function live(status) {
     : result.outcome === "time_limit" ? "Time is up." : "The experimenter ended this one.";
   if (status.phase !== study.phase) {
     study.phase = status.phase;
-    if (status.phase === "running") byId("reply").textContent = ""; // the last episode's reply is not this one's
+    // An episode begins with saying the task: the cursor waits in the box (the arrows steer from
+    // it while it is empty), and the last episode's reply is not this one's.
+    if (status.phase === "running") {
+      byId("reply").textContent = "";
+      byId("utterance").focus();
+    }
     if (status.phase === "ready") focus("start");
     if (status.phase === "ended") {
       if (document.activeElement === byId("utterance")) byId("utterance").blur(); // the time is up
