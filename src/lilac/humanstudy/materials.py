@@ -8,10 +8,9 @@ the digest of the materials it ran under, so a change mid-study shows up in ``an
 - ``consent.md`` (agreed or declined on the page, logged with the time), ``declined.md``,
   ``instructions.md``, ``break.md`` (between conditions; ``{next}`` is the next method's name),
   ``done.md`` and ``conditions/<condition>.md`` (a second run of a kind, lilac-d3, starts from its
-  kind's text): a title line (``# ...``), paragraphs separated by
-  blank lines, and ``- `` bullet lines. The page shows them as text (no markup is interpreted
-  beyond that). A condition is never named to the participant: the page calls it by the plan's
-  neutral label ("Method B").
+  kind's text): a title line (``# ...``), paragraphs separated by blank lines, and ``- `` bullet
+  lines. The page shows them as text (no markup is interpreted beyond that). A condition is never
+  named to the participant: the page calls it by the plan's neutral label ("Method B").
 - ``tasks.toml``: one sentence per task, shown above its video and its trials.
 - ``survey.toml`` (the Likert items), ``demographics.toml`` (asked once, after consent) and, with
   the plan's ``nasa_tlx``, ``workload.toml`` (``questionnaires``).

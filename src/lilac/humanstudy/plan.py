@@ -28,10 +28,10 @@ import numpy as np
 
 from lilac.files import atomic_write_bytes
 from lilac.humanstudy.design import condition_orders, neutral_labels, practice_tasks, task_orders
-from lilac.runtime.conditions import MODEL_CONDITION
+from lilac.runtime.conditions import MODEL_CONDITION, MODEL_KINDS
 from lilac.world.tasks import TASKS
 
-MAIN_CONDITIONS = ("imitation", "lila", "lilac")
+MAIN_CONDITIONS = MODEL_KINDS
 PLAN_FILE = "plan.json"
 CONFIG_FILE = "plan_config.json"
 VERSION = 2  # plan.json's layout; a plan of another version is refused (its logs would not replay)

@@ -127,7 +127,7 @@ function showState(state) {
 }
 
 function noSpace(state) {
-  if (state.condition === "imitation") return "no control space: imitation moves on its own";
+  if (state.condition.split("-")[0] === "imitation") return "no control space: imitation moves on its own";
   return state.instruction ? "no control space" : "no control space yet: type an instruction";
 }
 
