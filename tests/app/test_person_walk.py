@@ -144,7 +144,8 @@ def test_enter_on_a_summary_opens_it_and_elsewhere_goes_back_to_the_box(person_a
     page.keyboard.press("Enter")
     wait_for(page, lambda: page.evaluate("document.getElementById('numbers').open"), what="the details open")
     assert not typing(page)
-    if "type an instruction" in page.text_content("#stack"):
+    if "type an instruction" in page.text_content("#stack"):  # the table fills in with the next state
+        wait_for(page, lambda: page.text_content("#axes"), what="the numbers")
         assert page.text_content("#axes") == "no control space yet: type an instruction"
     page.keyboard.press("Enter")
     wait_for(page, lambda: not page.evaluate("document.getElementById('numbers').open"), what="the details shut")
