@@ -9,7 +9,8 @@
 // step. The experimenter starts the session from their own screen; nothing here can. Everything
 // from the server is shown with textContent, never as HTML. The keys: Enter on the focused
 // button moves on, Tab and the arrow keys answer the forms; an episode starts with the cursor in
-// the text box, Enter sends and the keys steer, and Enter puts the cursor back in the box.
+// the text box (an Enter there before the task is said leaves it there), Enter sends and the keys
+// steer, and Enter puts the cursor back in the box.
 
 import { on, send } from "/static/js/connection.js";
 import { blocks, buildForm, element, formAnswers, scaleItem } from "./forms.js";
@@ -22,6 +23,7 @@ const TITLES = {
 };
 const study = {
   status: null, // the last state.study
+  instruction: null, // the instruction in force (the last state's)
   content: null, // the last full content (a "study" reply)
   shown: null, // the key of the content shown
   asked: null, // the key a "show" was sent for
@@ -84,7 +86,10 @@ function focus(id) {
 
 // --- server messages ----------------------------------------------------------------------------
 on("hello", () => { study.asked = null; });
-on("state", (state) => { if (state.study) onStatus(state.study); });
+on("state", (state) => {
+  study.instruction = state.instruction;
+  if (state.study) onStatus(state.study);
+});
 on("study", onContent);
 on("error", (message) => { if (study.content) showError(message.message); });
 on("reply", () => {
@@ -282,6 +287,16 @@ function live(status) {
     }
   }
 }
+
+// Before the task is said there is nothing to steer, so Enter on the empty box (the habit of
+// "Enter to type") keeps the cursor there instead of giving the keys to the stick. Capturing at
+// the document runs before the say pane's own Enter.
+document.addEventListener("submit", (event) => {
+  const running = study.status && study.status.phase === "running";
+  if (event.target.id !== "say-form" || !running || study.instruction || byId("utterance").value.trim()) return;
+  event.preventDefault();
+  event.stopPropagation();
+}, true);
 
 // --- what the page sends ------------------------------------------------------------------------
 byId("continue").addEventListener("click", () => request("next"));
