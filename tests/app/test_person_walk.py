@@ -226,10 +226,12 @@ def test_space_works_the_control_tab_reached_and_the_gripper_elsewhere(person_ap
     session.reset("open-drawer", 1, "lilac")
     opening = state(page)["gripper_opening"]
     tab_to(page, "#record", "the Record checkbox")
+    wait_for(page, lambda: controlling(page), 30, "control")  # a press while the socket is down is not sent
     page.keyboard.press(" ")
     wait_for(page, lambda: state(page)["recording"], 30, "record mode from Space on the checkbox")
     page.wait_for_timeout(600)
     assert not session.robot.gripper_closed and abs(state(page)["gripper_opening"] - opening) < 0.005
+    wait_for(page, lambda: controlling(page), 30, "control")
     page.keyboard.press(" ")  # Space again on the checkbox: record mode off
     wait_for(page, lambda: not state(page)["recording"], 30, "record mode off from Space")
     page.keyboard.press("/")  # into the box, and Enter on it empty leaves it: the focus is on no control

@@ -221,7 +221,11 @@ export function setupPanel() {
   $("pop").addEventListener("click", () => send({ type: "pop" }));
   $("gripper").addEventListener("click", () => send({ type: "gripper", command: "toggle" }));
   $("reset")?.addEventListener("click", reset);
-  $("record")?.addEventListener("change", (event) => send({ type: "record", on: event.target.checked }));
+  $("record")?.addEventListener("change", (event) => {
+    if (send({ type: "record", on: event.target.checked })) return;
+    event.target.checked = !event.target.checked; // the robot's record mode did not change
+    showError("Not connected: record mode was not changed.");
+  });
   for (const name of EPISODE_CHOICES) {
     $(name)?.addEventListener("change", (event) => {
       picked[name] = event.target.value !== inForce[name];
